@@ -1,0 +1,40 @@
+# RAMP stack: the README's commands. Everything runs from the .venv that `make setup` builds.
+PYTHON ?= python3
+VENV := $(CURDIR)/.venv
+PIP := $(VENV)/bin/python -m pip
+PACKAGES := ramp_msgs_py ramp_planner ramp_sim_bridge ramp_bringup_scripts
+PACKAGE_FILES := $(shell find $(PACKAGES) -type f -not -path '*/__pycache__/*' -not -path '*.egg-info*' -not -path '*/build/*')
+
+# ament_index (and so `ros2 run`) finds our packages and the ROS wheels under the venv prefix.
+export AMENT_PREFIX_PATH := $(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
+export PATH := $(VENV)/bin:$(PATH)
+export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+
+.PHONY: setup demo test bench paper clean
+
+setup: $(VENV)/.packages-installed
+
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(VENV)/.requirements-installed: requirements.txt | $(VENV)/bin/python
+	$(PIP) install --quiet --disable-pip-version-check -r requirements.txt
+	touch $@
+
+# A regular (not editable) install, so that data_files land in the prefix: the ament index
+# markers, package.xml, URDFs, and the executables under lib/<package>/ for `ros2 run`.
+$(VENV)/.packages-installed: $(VENV)/.requirements-installed $(PACKAGE_FILES)
+	$(PIP) install --quiet --disable-pip-version-check --no-deps --no-build-isolation \
+		--force-reinstall $(addprefix ./,$(PACKAGES))
+	rm -rf $(addsuffix /build,$(PACKAGES)) $(addsuffix /*.egg-info,$(PACKAGES))
+	touch $@
+
+demo: setup
+	$(VENV)/lib/ramp_planner/describe --robot all
+
+test: setup
+	$(VENV)/bin/python -m pytest test
+
+clean:
+	rm -rf $(VENV) runs $(addsuffix /build,$(PACKAGES))

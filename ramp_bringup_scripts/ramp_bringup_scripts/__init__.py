@@ -1,0 +1,1 @@
+"""RAMP bringup: scenarios, recording, replay and reports."""

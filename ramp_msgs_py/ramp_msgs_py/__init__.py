@@ -1,0 +1,1 @@
+"""RAMP interfaces: topic names, QoS, enums and message conversions (see DESIGN.md)."""

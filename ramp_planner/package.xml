@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ramp_planner</name>
+  <version>0.1.0</version>
+  <description>Reaction-Aware Motion Planning (RAMP) for multi-legged robots in microgravity:
+    robot models (URDF, Pinocchio), free-floating kinematics and momentum, low-reaction swing
+    trajectories and whole-body momentum distribution.</description>
+  <maintainer email="ramp-stack@users.noreply.github.com">RAMP stack developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""RAMP planner: the ROS-free planning core (robots, kinematics, momentum) and, later, its node."""

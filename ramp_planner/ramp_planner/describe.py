@@ -1,0 +1,91 @@
+"""ramp-describe: print what the planner knows of a robot model, as loaded from its URDF.
+
+Mass, root joint, the limb table (joints, limits, stance, gripper pose, manipulability), the
+composite base inertia H_b of eq. (1) at the stance, and a closed-form IK round trip per limb,
+so a user can check a model file before planning with it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+import pinocchio as pin
+
+from . import kinematics, momentum
+from .robots import SPECS, load_robot
+
+
+def describe(name: str) -> dict:
+    """A JSON-ready description of robot ``name`` at its stance."""
+    robot = load_robot(name)
+    q = robot.stance_q()
+    data = robot.new_data()
+    tasks = kinematics.gripper_tasks(robot, q, data)
+    h_b, _ = momentum.momentum_matrices(robot, q, data)
+    limbs = {}
+    for limb_name, limb in robot.limbs.items():
+        ik = kinematics.limb_ik_world(robot, q, limb_name, tasks[limb_name])
+        limbs[limb_name] = {
+            "joints": list(limb.joint_names),
+            "gripper_frame": limb.gripper_frame,
+            "lower_deg": np.degrees(limb.lower).round(2).tolist(),
+            "upper_deg": np.degrees(limb.upper).round(2).tolist(),
+            "velocity_limit_rad_s": limb.velocity_limit.tolist(),
+            "effort_limit_Nm": limb.effort_limit.tolist(),
+            "stance_deg": np.degrees(limb.stance).round(3).tolist(),
+            "gripper_task": (tasks[limb_name].round(6) + 0.0).tolist(),
+            "manipulability": kinematics.manipulability(robot, q, limb_name, data),
+            "ik_round_trip_error_rad": float(np.max(np.abs(ik - limb.stance))),
+        }
+    return {
+        "robot": name,
+        "urdf": str(robot.urdf_path),
+        "root_joint": robot.root,
+        "mass_kg": pin.computeTotalMass(robot.model),
+        "nq": robot.model.nq,
+        "nv": robot.model.nv,
+        "base_at_stance": (robot.base_placement(q).translation.round(6) + 0.0).tolist(),
+        "H_b_at_stance": (h_b.round(6) + 0.0).tolist(),
+        "limbs": limbs,
+    }
+
+
+def _print_text(d: dict) -> None:
+    print(f"{d['robot']}: {d['mass_kg']:.4f} kg, {d['root_joint']} root, nq={d['nq']} nv={d['nv']}")
+    print(f"  model: {d['urdf']}")
+    print(f"  base at stance: {d['base_at_stance']} m (grippers on the surface plane)")
+    print("  H_b at stance (eq. 1, world axes):")
+    for row in d["H_b_at_stance"]:
+        print("    " + " ".join(f"{x:9.5f}" for x in row))
+    for name, lb in d["limbs"].items():
+        print(f"  limb {name}: joints {', '.join(lb['joints'])} -> {lb['gripper_frame']}")
+        print(f"    limits [deg]  {lb['lower_deg']} .. {lb['upper_deg']}")
+        print(f"    stance [deg]  {lb['stance_deg']}  gripper {lb['gripper_task']}")
+        print(f"    manipulability {lb['manipulability']:.6f}   IK round trip "
+              f"{lb['ik_round_trip_error_rad']:.1e} rad")
+
+
+def main(args=None) -> int:
+    parser = argparse.ArgumentParser(prog="ramp-describe", description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", choices=[*SPECS, "all"], default="all")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of text")
+    # ros2 run may append ROS arguments; they mean nothing here.
+    opts, _ = parser.parse_known_args(sys.argv[1:] if args is None else args)
+    names = list(SPECS) if opts.robot == "all" else [opts.robot]
+    try:
+        out = [describe(n) for n in names]
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"ramp-describe: {exc}", file=sys.stderr)
+        return 1
+    if opts.json:
+        print(json.dumps(out if len(out) > 1 else out[0], indent=2))
+    else:
+        for d in out:
+            _print_text(d)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,237 @@
+"""Gripper kinematics: forward kinematics, the Jacobians of eq. (6), manipulability, and
+analytic inverse kinematics for the HubRobo leg and the planar 3R limb.
+
+Task coordinates of a gripper: its world position (x, y, z) for HubRobo's point contacts;
+(x, y, phi) for the planar robot, phi the angle of the gripper frame's x axis about z.
+Base velocity ``xdot_b``: the base origin's linear velocity and the base angular velocity,
+both in world axes (6 entries; vx, vy, wz in the plane), as in the paper's SpaceDyn notation.
+Pinocchio computes every quantity; this module selects rows and changes frames.
+"""
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+import pinocchio as pin
+
+from .robots import Robot, check_vector
+
+
+class IKError(ValueError):
+    """Inverse kinematics found no admissible solution."""
+
+
+class UnreachableError(IKError):
+    """The target lies outside the limb's workspace."""
+
+
+class JointLimitError(IKError):
+    """The target is reachable only outside the joint limits."""
+
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def _data(robot: Robot, data):
+    return robot.new_data() if data is None else data
+
+
+def base_velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """T with Pinocchio's base velocity (in the base frame) = T @ xdot_b (world axes)."""
+    rot_t = robot.base_placement(q).rotation.T
+    full = np.zeros((6, 6))
+    full[:3, :3] = rot_t
+    full[3:, 3:] = rot_t
+    return full[np.ix_(robot.rows, robot.rows)]
+
+
+def gripper_placements(robot: Robot, q: np.ndarray, data=None) -> dict[str, pin.SE3]:
+    """World placement of every gripper frame."""
+    data = _data(robot, data)
+    q = robot.check_configuration(q)
+    pin.framesForwardKinematics(robot.model, data, q)
+    return {n: pin.SE3(data.oMf[limb.frame_id]) for n, limb in robot.limbs.items()}
+
+
+def task_of(robot: Robot, placement: pin.SE3) -> np.ndarray:
+    """Task coordinates of a gripper placement: (x, y, z), or (x, y, phi) in the plane."""
+    if robot.root == "free_flyer":
+        return placement.translation.copy()
+    rot = placement.rotation
+    return np.array([placement.translation[0], placement.translation[1],
+                     np.arctan2(rot[1, 0], rot[0, 0])])
+
+
+def gripper_tasks(robot: Robot, q: np.ndarray, data=None) -> dict[str, np.ndarray]:
+    """Task coordinates of every gripper (world)."""
+    return {n: task_of(robot, m) for n, m in gripper_placements(robot, q, data).items()}
+
+
+def task_rows(robot: Robot) -> np.ndarray:
+    """Rows of a gripper's world twist that its task coordinates follow."""
+    return np.arange(3) if robot.root == "free_flyer" else np.array([0, 1, 5])
+
+
+def gripper_jacobians(robot: Robot, q: np.ndarray, limb: str, data=None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """(J_b, J_m) of eq. (6): xdot_e = J_b xdot_b + J_m phidot, in world axes.
+
+    J_b is (task x nb), J_m is (task x 3) over the limb's own joints.
+    """
+    data = _data(robot, data)
+    q = robot.check_configuration(q)
+    lb = robot.limbs[limb]
+    jac = pin.computeFrameJacobian(robot.model, data, q, lb.frame_id, _LWA)[task_rows(robot)]
+    j_b = jac[:, :robot.nb] @ base_velocity_map(robot, q)
+    return j_b, jac[:, lb.v_idx]
+
+
+def manipulability(robot: Robot, q: np.ndarray, limb: str, data=None) -> float:
+    """Yoshikawa's manipulability sqrt(det(J_m J_m^T)) of a limb, computed as the product of
+    J_m's singular values (the same number, accurate down to a singular configuration)."""
+    _, j_m = gripper_jacobians(robot, q, limb, data)
+    return float(np.prod(np.linalg.svd(j_m, compute_uv=False)))
+
+
+# --- analytic inverse kinematics --------------------------------------------------------
+
+def _axis(robot: Robot, joint_id: int) -> np.ndarray:
+    data = robot.new_data()
+    pin.forwardKinematics(robot.model, data, pin.neutral(robot.model))
+    motion = np.array(data.joints[joint_id].S).reshape(6)
+    return motion[3:]
+
+
+def _require(cond: bool, robot: Robot, limb: str, what: str) -> None:
+    if not cond:
+        raise IKError(f"{robot.name} limb {limb!r}: analytic IK needs {what}")
+
+
+class LimbGeometry:
+    """The numbers the analytic IK needs, read from the Pinocchio model and checked."""
+
+    def __init__(self, robot: Robot, limb: str):
+        lb = robot.limbs[limb]
+        model = robot.model
+        j1, j2, j3 = lb.joint_ids
+        self.root = model.jointPlacements[j1]  # joint 1 in the base frame
+        t2 = model.jointPlacements[j2].translation
+        t3 = model.jointPlacements[j3].translation
+        tg = model.frames[lb.frame_id].placement.translation
+        rots = [model.jointPlacements[j2].rotation, model.jointPlacements[j3].rotation,
+                model.frames[lb.frame_id].placement.rotation]
+        _require(all(np.allclose(r, np.eye(3)) for r in rots), robot, limb,
+                 "joints 2, 3 and the gripper frame unrotated from their parents")
+        _require(np.allclose(t3[1:], 0) and np.allclose(tg[1:], 0) and t3[0] > 0 and tg[0] > 0,
+                 robot, limb, "links 2 and 3 along their frames' x axes")
+        a1, a2, a3 = (_axis(robot, j) for j in lb.joint_ids)
+        if robot.root == "free_flyer":
+            _require(np.allclose(a1, [0, 0, 1]) and np.allclose(a2, [0, -1, 0])
+                     and np.allclose(a3, [0, -1, 0]), robot, limb,
+                     "a yaw joint about +z and two pitch joints about -y")
+            _require(abs(t2[1]) < 1e-12, robot, limb, "joint 2 in the x-z plane of joint 1")
+            self.offset = np.array([t2[0], t2[2]])  # coxa: horizontal, vertical
+        else:
+            _require(all(np.allclose(a, [0, 0, 1]) for a in (a1, a2, a3)), robot, limb,
+                     "three joints about +z")
+            _require(np.allclose(t2[1:], 0) and t2[0] > 0, robot, limb,
+                     "link 1 along its frame's x axis")
+            self.offset = None
+            self.l1 = float(t2[0])
+        self.l2 = float(t3[0])
+        self.l3 = float(tg[0])
+
+
+_GEOMETRY: "weakref.WeakKeyDictionary[Robot, dict]" = weakref.WeakKeyDictionary()
+
+
+def limb_geometry(robot: Robot, limb: str) -> LimbGeometry:
+    """The limb's IK geometry, read from the model once per robot."""
+    per_robot = _GEOMETRY.setdefault(robot, {})
+    if limb not in per_robot:
+        per_robot[limb] = LimbGeometry(robot, limb)
+    return per_robot[limb]
+
+
+def _two_link(r: float, s: float, la: float, lb: float) -> list[tuple[float, float]]:
+    """Both solutions (theta_a, theta_b) of la e(ta) + lb e(ta + tb) = (r, s), or none."""
+    c = (r * r + s * s - la * la - lb * lb) / (2.0 * la * lb)
+    if abs(c) > 1.0 + 1e-12:
+        return []
+    tb = np.arccos(min(1.0, max(-1.0, c)))
+    return [(np.arctan2(s, r) - np.arctan2(lb * np.sin(t), la + lb * np.cos(t)), t)
+            for t in (tb, -tb)]
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def limb_ik(robot: Robot, limb: str, target: np.ndarray,
+            q_ref: np.ndarray | None = None) -> np.ndarray:
+    """Joint angles that put ``limb``'s gripper at ``target``, given in the BASE frame.
+
+    target: (x, y, z) for HubRobo, (x, y, phi) for the planar limb. Of the closed-form
+    solutions inside the joint limits, the one nearest ``q_ref`` (default: the stance) wins.
+    Raises UnreachableError or JointLimitError, naming the target and the limits.
+    """
+    if limb not in robot.limbs:
+        raise ValueError(f"{robot.name} has no limb {limb!r}; limbs: {', '.join(robot.limbs)}")
+    lb = robot.limbs[limb]
+    target = check_vector(target, 3, f"IK target for {limb}")
+    ref = lb.stance if q_ref is None else check_vector(q_ref, 3, f"IK reference for {limb}")
+    geo = limb_geometry(robot, limb)
+    local = geo.root.actInv(np.array([target[0], target[1],
+                                      target[2] if robot.root == "free_flyer" else 0.0]))
+    candidates, planes = [], []  # joint solutions; the 2-link problems they came from
+    if robot.root == "free_flyer":
+        yaw = np.arctan2(local[1], local[0])
+        rho = np.hypot(local[0], local[1])
+        for q1, radial in ((yaw, rho), (_wrap(yaw + np.pi), -rho)):
+            r, s = radial - geo.offset[0], local[2] - geo.offset[1]
+            planes.append((r, s, geo.l2, geo.l3))
+            candidates += [np.array([q1, ta, tb]) for ta, tb in _two_link(*planes[-1])]
+    else:
+        phi = target[2] - np.arctan2(geo.root.rotation[1, 0], geo.root.rotation[0, 0])
+        wrist = local[:2] - geo.l3 * np.array([np.cos(phi), np.sin(phi)])
+        planes.append((wrist[0], wrist[1], geo.l1, geo.l2))
+        candidates += [np.array([ta, tb, _wrap(phi - ta - tb)])
+                       for ta, tb in _two_link(*planes[-1])]
+    if not candidates:
+        r, s, la, lb = min(planes, key=lambda p: abs(np.hypot(p[0], p[1]) - p[2]))
+        raise UnreachableError(
+            f"{robot.name} limb {limb!r}: target {np.round(target, 4).tolist()} is out of reach "
+            f"(distance {np.hypot(r, s):.4f} m, reach {abs(la - lb):.4f} to {la + lb:.4f} m)")
+    candidates = [_wrap(c) for c in candidates]
+    tol = 1e-9
+    inside = [c for c in candidates if np.all(c >= lb.lower - tol) and np.all(c <= lb.upper + tol)]
+    if not inside:
+        best = min(candidates, key=lambda c: np.sum(np.maximum(lb.lower - c, 0) +
+                                                    np.maximum(c - lb.upper, 0)))
+        bad = [f"{jn}={np.degrees(v):.1f} deg not in [{np.degrees(lo):.1f}, {np.degrees(hi):.1f}]"
+               for jn, v, lo, hi in zip(lb.joint_names, best, lb.lower, lb.upper)
+               if v < lo - tol or v > hi + tol]
+        raise JointLimitError(f"{robot.name} limb {limb!r}: target "
+                              f"{np.round(target, 4).tolist()} needs {'; '.join(bad)}")
+    best = min(inside, key=lambda c: float(np.sum((c - ref) ** 2)))
+    return np.clip(best, lb.lower, lb.upper)
+
+
+def world_to_base_task(robot: Robot, q: np.ndarray, target_world: np.ndarray) -> np.ndarray:
+    """A world task target expressed in the base frame of configuration q."""
+    base = robot.base_placement(q)
+    target_world = np.asarray(target_world, dtype=float)
+    if robot.root == "free_flyer":
+        return base.actInv(target_world)
+    p = base.actInv(np.array([target_world[0], target_world[1], 0.0]))
+    yaw = np.arctan2(base.rotation[1, 0], base.rotation[0, 0])
+    return np.array([p[0], p[1], _wrap(target_world[2] - yaw)])
+
+
+def limb_ik_world(robot: Robot, q: np.ndarray, limb: str, target_world: np.ndarray,
+                  q_ref: np.ndarray | None = None) -> np.ndarray:
+    """limb_ik for a world target, with the base where configuration q has it."""
+    q = robot.check_configuration(q)
+    target_world = check_vector(target_world, 3, f"IK target for {limb}")
+    ref = robot.joint_positions(q, limb) if q_ref is None else q_ref
+    return limb_ik(robot, limb, world_to_base_task(robot, q, target_world), ref)

@@ -1,0 +1,1 @@
+"""Emulated RAMP robots: free-floating dynamics, compliant grippers, joint control."""

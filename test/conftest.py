@@ -1,0 +1,26 @@
+"""Shared test set-up: ROS isolation for every run, and the robot models."""
+import os
+
+import pytest
+
+# A private DDS domain per test run, discovery on this host only: parallel runs and other
+# machines never see each other's topics. Set before any test imports rclpy.
+os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+from ramp_planner.robots import load_robot  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def hubrobo():
+    return load_robot("hubrobo")
+
+
+@pytest.fixture(scope="session")
+def dual_arm():
+    return load_robot("dual_arm")
+
+
+@pytest.fixture(scope="session", params=["hubrobo", "dual_arm"])
+def robot(request):
+    return load_robot(request.param)

@@ -1,0 +1,175 @@
+"""The robot models against the paper's tables, and the loader's errors on bad files."""
+import re
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ramp_planner import kinematics
+from ramp_planner.robots import ModelError, load_robot, model_dir
+
+# The paper's Table I (HubRobo): mass [kg], (Ixx, Iyy, Izz) [kg m^2].
+TABLE_I = {
+    "base": (0.4417, (9.2e-4, 1.4e-3, 1.3e-3)),
+    "coxa": (0.2056, (4.2e-5, 2.8e-5, 2.8e-5)),
+    "femur": (0.0273, (1.5e-5, 2.4e-5, 3.7e-5)),
+    "tibia": (0.2202, (2.2e-5, 1.8e-5, 1.2e-5)),
+}
+# The paper's Table II (dual-arm): mass [kg], Izz [kg m^2].
+TABLE_II = {"base": (8.524, 1.2e-1), "link1": (0.608, 1.6e-3), "link2": (0.6262, 7.1e-4),
+            "link3": (0.2481, 2.0e-4)}
+
+
+def body_of(model, joint_name):
+    return model.inertias[model.getJointId(joint_name)]
+
+
+def test_hubrobo_masses_and_inertias_equal_table_i(hubrobo):
+    model = hubrobo.model
+    base_mass, base_inertia = TABLE_I["base"]
+    assert body_of(model, "root_joint").mass == pytest.approx(base_mass, abs=1e-12)
+    assert np.allclose(np.diag(body_of(model, "root_joint").inertia), base_inertia, atol=1e-12)
+    for limb in ("lf", "lh", "rh", "rf"):
+        for k, part in enumerate(("coxa", "femur", "tibia"), start=1):
+            mass, inertia = TABLE_I[part]
+            body = body_of(model, f"{limb}_joint{k}")
+            assert body.mass == pytest.approx(mass, abs=1e-12), (limb, part)
+            assert np.allclose(body.inertia, np.diag(inertia), atol=1e-12), (limb, part)
+    total = TABLE_I["base"][0] + 4 * sum(TABLE_I[p][0] for p in ("coxa", "femur", "tibia"))
+    assert pin.computeTotalMass(model) == pytest.approx(total, abs=1e-12)
+    assert pin.computeTotalMass(model) == pytest.approx(2.25, abs=0.01)  # robots.md
+
+
+def test_dual_arm_masses_and_inertias_equal_table_ii(dual_arm):
+    model = dual_arm.model
+    assert body_of(model, "root_joint").mass == pytest.approx(TABLE_II["base"][0], abs=1e-12)
+    assert body_of(model, "root_joint").inertia[2, 2] == pytest.approx(TABLE_II["base"][1])
+    for limb in ("fixed", "swing"):
+        for k in (1, 2, 3):
+            mass, izz = TABLE_II[f"link{k}"]
+            body = body_of(model, f"{limb}_joint{k}")
+            assert body.mass == pytest.approx(mass, abs=1e-12)
+            assert body.inertia[2, 2] == pytest.approx(izz, abs=1e-12)
+
+
+def test_dual_arm_link_lengths_reproduce_table_ii_rod_inertia(dual_arm):
+    """The URDF's link lengths are the uniform rods of Table II's mass and Izz, rounded."""
+    model = dual_arm.model
+    geometry = kinematics.limb_geometry(dual_arm, "swing")
+    for length, (mass, izz) in zip((geometry.l1, geometry.l2, geometry.l3),
+                                   (TABLE_II["link1"], TABLE_II["link2"], TABLE_II["link3"])):
+        assert length == pytest.approx(np.sqrt(12 * izz / mass), abs=0.005)
+    assert model.jointPlacements[model.getJointId("swing_joint2")].translation[0] == geometry.l1
+
+
+def test_hubrobo_limb_table(hubrobo):
+    assert hubrobo.root == "free_flyer" and hubrobo.model.nq == 7 + 12
+    assert hubrobo.limb_names == ("lf", "lh", "rh", "rf")
+    for limb in hubrobo.limbs.values():
+        assert limb.joint_names == tuple(f"{limb.name}_joint{k}" for k in (1, 2, 3))
+        assert limb.gripper_frame == f"{limb.name}_gripper"
+        assert np.allclose(np.degrees(limb.lower), [-60, -60, -160], atol=1e-4)
+        assert np.allclose(np.degrees(limb.upper), [60, 90, 0], atol=1e-4)
+        assert np.all(limb.lower < limb.stance) and np.all(limb.stance < limb.upper)
+    # hips at (+-0.054, +-0.054, 0) with yaw offsets 45, 135, 225, 315 deg (robots.md)
+    for name, yaw in zip(("lf", "lh", "rh", "rf"), (45, 135, 225, 315)):
+        hip = hubrobo.model.jointPlacements[hubrobo.limbs[name].joint_ids[0]]
+        direction = np.array([np.cos(np.radians(yaw)), np.sin(np.radians(yaw))])
+        assert np.allclose(hip.translation, [*(0.054 * np.sqrt(2) * direction), 0.0])
+        assert np.allclose(hip.rotation[:2, 0], direction)
+
+
+def test_hubrobo_stance_is_climblabs_default(hubrobo):
+    q = hubrobo.stance_q()
+    base = hubrobo.base_placement(q).translation
+    assert np.allclose(base, [0, 0, 0.11], atol=1e-9)  # base 0.11 m above the surface
+    for name, (sx, sy) in zip(("lf", "lh", "rh", "rf"), ((1, 1), (-1, 1), (-1, -1), (1, -1))):
+        foot = kinematics.gripper_tasks(hubrobo, q)[name]
+        assert np.allclose(foot, [0.14 * sx, 0.14 * sy, 0.0], atol=1e-8)
+
+
+def test_dual_arm_stance_and_step_are_reachable_with_margin(dual_arm):
+    """The paper's step (0.15 m stride, 0.07 m height) lies inside the limits everywhere."""
+    assert dual_arm.root == "planar" and dual_arm.limb_names == ("fixed", "swing")
+    q = dual_arm.stance_q()
+    start = kinematics.gripper_tasks(dual_arm, q)["swing"]
+    assert np.allclose(start[1:], [0.0, -np.pi / 2], atol=1e-9)  # on the wall, pointing at it
+    limb = dual_arm.limbs["swing"]
+    margin = np.radians(10.0)
+    for dx in np.linspace(0.0, 0.15, 16):
+        for h in np.linspace(0.0, 0.07, 8):
+            target = start + np.array([dx, h, 0.0])
+            joints = kinematics.limb_ik_world(dual_arm, q, "swing", target)
+            assert np.all(joints > limb.lower + margin) and np.all(joints < limb.upper - margin)
+            q_t = dual_arm.set_joint_positions(q, "swing", joints)
+            assert np.allclose(kinematics.gripper_tasks(dual_arm, q_t)["swing"], target, atol=1e-9)
+
+
+def test_models_install_to_share(robot):
+    assert robot.urdf_path.parent == model_dir()
+    assert model_dir().parts[-2:] == ("ramp_planner", "urdf")
+
+
+# --- bad input --------------------------------------------------------------------------
+
+def edited_urdf(tmp_path: Path, name: str, edit) -> Path:
+    text = edit((model_dir() / f"{name}.urdf").read_text())
+    path = tmp_path / f"{name}.urdf"
+    path.write_text(text)
+    return path
+
+
+def drop_element(text: str, tag: str, name: str) -> str:
+    pattern = rf'<{tag} name="{name}"[^>]*?(/>|>.*?</{tag}>)'
+    out, n = re.subn(pattern, "", text, flags=re.S)
+    assert n == 1, (tag, name)
+    return out
+
+
+def test_missing_limb_is_named(tmp_path):
+    def drop_lh(text):
+        for k in (1, 2, 3):
+            text = drop_element(text, "joint", f"lh_joint{k}")
+        text = drop_element(text, "joint", "lh_gripper_joint")
+        for link in ("coxa", "femur", "tibia", "gripper"):
+            text = drop_element(text, "link", f"lh_{link}")
+        return text
+    with pytest.raises(ModelError, match=r"limb 'lh'.*no joint 'lh_joint1'"):
+        load_robot("hubrobo", urdf_path=edited_urdf(tmp_path, "hubrobo", drop_lh))
+
+
+def test_missing_gripper_frame_is_named(tmp_path):
+    def drop_gripper(text):
+        text = drop_element(text, "joint", "swing_gripper_joint")
+        return drop_element(text, "link", "swing_gripper")
+    with pytest.raises(ModelError, match=r"no gripper frame 'swing_gripper'"):
+        load_robot("dual_arm", urdf_path=edited_urdf(tmp_path, "dual_arm", drop_gripper))
+
+
+def test_unknown_robot_and_missing_file(tmp_path):
+    with pytest.raises(ValueError, match="unknown robot 'spider'"):
+        load_robot("spider")
+    with pytest.raises(FileNotFoundError, match="nothing.urdf"):
+        load_robot("hubrobo", urdf_path=tmp_path / "nothing.urdf")
+
+
+def test_missing_stance_is_named(tmp_path):
+    srdf = tmp_path / "empty.srdf"
+    srdf.write_text('<?xml version="1.0"?><robot name="hubrobo"></robot>')
+    with pytest.raises(ModelError, match="no group_state named 'stance'"):
+        load_robot("hubrobo", srdf_path=srdf)
+
+
+@pytest.mark.parametrize("entry", [0, 9])
+def test_nan_in_a_state_is_named(hubrobo, entry):
+    q = hubrobo.stance_q()
+    q[entry] = np.nan
+    expected = "base.x" if entry == 0 else hubrobo.joint_names[entry - 7]
+    with pytest.raises(ValueError, match=rf"q is not finite at {expected}"):
+        kinematics.gripper_tasks(hubrobo, q)
+    v = np.zeros(hubrobo.model.nv)
+    v[3] = np.inf
+    from ramp_planner.momentum import total_momentum
+    with pytest.raises(ValueError, match="v is not finite at base.wx"):
+        total_momentum(hubrobo, hubrobo.stance_q(), v)
