@@ -36,5 +36,8 @@ demo: setup
 test: setup
 	$(VENV)/bin/python -m pytest test
 
+bench: setup
+	$(VENV)/bin/python -m ramp_bringup_scripts.bench
+
 clean:
 	rm -rf $(VENV) runs $(addsuffix /build,$(PACKAGES))
