@@ -7,6 +7,8 @@
   <maintainer email="ramp-stack@users.noreply.github.com">RAMP stack developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>rclpy</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
 
   <export>

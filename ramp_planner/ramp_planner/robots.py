@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from ramp_msgs_py.naming import LIMBS, gripper_frame, joint_names
 
 PACKAGE = "ramp_planner"
 
@@ -36,9 +37,9 @@ class RobotSpec:
 
 SPECS = {
     "hubrobo": RobotSpec("hubrobo.urdf", "hubrobo.srdf", "free_flyer",
-                         ("lf", "lh", "rh", "rf"), (0.0, 0.0, 1.0)),
+                         LIMBS["hubrobo"], (0.0, 0.0, 1.0)),
     "dual_arm": RobotSpec("dual_arm.urdf", "dual_arm.srdf", "planar",
-                          ("fixed", "swing"), (0.0, 1.0, 0.0)),
+                          LIMBS["dual_arm"], (0.0, 1.0, 0.0)),
 }
 
 # Rows of a 6-D spatial vector (linear; angular) that a robot can move in: all six in 3-D,
@@ -218,9 +219,9 @@ def _check_inertias(model: pin.Model, urdf: Path) -> None:
 
 
 def _limb(model: pin.Model, name: str, stance: np.ndarray) -> Limb:
-    joint_names = tuple(f"{name}_joint{k}" for k in (1, 2, 3))
+    names = joint_names(name)
     ids = []
-    for jn in joint_names:
+    for jn in names:
         if not model.existJointName(jn):
             raise ModelError(f"limb {name!r}: the model has no joint {jn!r} "
                              f"(joints: {', '.join(model.names[2:])})")
@@ -233,19 +234,19 @@ def _limb(model: pin.Model, name: str, stance: np.ndarray) -> Limb:
             raise ModelError(f"limb {name!r}: {model.names[child]} is not a child of "
                              f"{model.names[parent]}")
     if model.parents[ids[0]] != 1:
-        raise ModelError(f"limb {name!r}: {joint_names[0]} is not attached to the base")
-    frame = f"{name}_gripper"
+        raise ModelError(f"limb {name!r}: {names[0]} is not attached to the base")
+    frame = gripper_frame(name)
     if not model.existFrame(frame):
         raise ModelError(f"limb {name!r}: the model has no gripper frame {frame!r}")
     fid = model.getFrameId(frame)
     if model.frames[fid].parentJoint != ids[-1]:
-        raise ModelError(f"limb {name!r}: frame {frame!r} is not on {joint_names[-1]}")
+        raise ModelError(f"limb {name!r}: frame {frame!r} is not on {names[-1]}")
     q_idx = np.array([model.joints[j].idx_q for j in ids])
     v_idx = np.array([model.joints[j].idx_v for j in ids])
     lower, upper = model.lowerPositionLimit[q_idx].copy(), model.upperPositionLimit[q_idx].copy()
     if np.any(~np.isfinite(lower)) or np.any(~np.isfinite(upper)) or np.any(lower >= upper):
         raise ModelError(f"limb {name!r}: joints need finite limits with lower < upper")
-    return Limb(name=name, joint_names=joint_names, joint_ids=tuple(ids), q_idx=q_idx,
+    return Limb(name=name, joint_names=names, joint_ids=tuple(ids), q_idx=q_idx,
                 v_idx=v_idx, gripper_frame=frame, frame_id=fid, lower=lower, upper=upper,
                 velocity_limit=model.velocityLimit[v_idx].copy(),
                 effort_limit=model.effortLimit[v_idx].copy(), stance=stance[q_idx].copy())

@@ -1,0 +1,15 @@
+"""Enumerations carried in messages (DESIGN.md)."""
+from enum import IntEnum
+
+
+class GripperState(IntEnum):
+    """grippers/<limb>/state (std_msgs/UInt8)."""
+
+    OPEN = 0
+    GRASPING = 1
+    DETACHED = 2
+
+
+# Kinds of ramp/events (a JSON object each, {"t", "kind", ...}).
+EVENT_KINDS = ("phase_start", "grasped", "released", "grasp_failed", "detached", "singularity",
+               "goal_reached", "error")
