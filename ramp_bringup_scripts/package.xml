@@ -7,6 +7,10 @@
   <maintainer email="ramp-stack@users.noreply.github.com">RAMP stack developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- mcap (the MCAP library) comes from PyPI: requirements.txt -->
   <exec_depend>ramp_msgs_py</exec_depend>
   <exec_depend>ramp_planner</exec_depend>
   <exec_depend>ramp_sim_bridge</exec_depend>

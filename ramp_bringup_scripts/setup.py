@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import setup
 
 package_name = "ramp_bringup_scripts"
@@ -9,6 +11,8 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        # `ros2 run` looks only in <prefix>/lib/<package>; pip puts console scripts in bin/.
+        ("lib/" + package_name, glob("scripts/*")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -16,4 +20,10 @@ setup(
     maintainer_email="ramp-stack@users.noreply.github.com",
     description="Scenario runner, MCAP recording, replay and reports of the RAMP stack.",
     license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "ramp-record = ramp_bringup_scripts.record:main",
+            "ramp-replay = ramp_bringup_scripts.replay:main",
+        ],
+    },
 )

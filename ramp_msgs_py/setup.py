@@ -14,6 +14,6 @@ setup(
     zip_safe=True,
     maintainer="RAMP stack developers",
     maintainer_email="ramp-stack@users.noreply.github.com",
-    description="Interfaces of the RAMP stack: topic names, QoS profiles, enums, conversions between the cores' data and ROS messages, MCAP schemas.",
+    description="RAMP interfaces: topic names, QoS, enums, message conversions, MCAP schemas",
     license="Apache-2.0",
 )

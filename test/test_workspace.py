@@ -14,7 +14,7 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("ramp_msgs_py", "ramp_planner", "ramp_sim_bridge", "ramp_bringup_scripts")
 # package -> executables `ros2 run` must find (they arrive with the issues that build them)
-EXECUTABLES = {"ramp_planner": ("describe",)}
+EXECUTABLES = {"ramp_planner": ("describe",), "ramp_bringup_scripts": ("record", "replay")}
 
 
 def ros2_run_path(package: str, executable: str) -> Path:
@@ -43,9 +43,15 @@ def test_declared_package_dependencies_resolve(package):
 
 @pytest.mark.parametrize("package,executable",
                          [(p, e) for p, exes in EXECUTABLES.items() for e in exes])
-def test_ros2_run_finds_and_runs_the_executable(package, executable):
+def test_ros2_run_finds_the_executable(package, executable):
     path = ros2_run_path(package, executable)
     assert path.is_file() and os.access(path, os.X_OK), path
+    out = subprocess.run([str(path), "--help"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and "usage" in out.stdout.lower(), out.stderr
+
+
+def test_ros2_run_runs_describe():
+    path = ros2_run_path("ramp_planner", "describe")
     # ros2 run appends --ros-args; the program must accept it.
     out = subprocess.run([str(path), "--robot", "hubrobo", "--json", "--ros-args"],
                          capture_output=True, text=True, timeout=120, check=True)

@@ -147,7 +147,8 @@ class Robot:
         return ["base." + b for b in base] + list(self.joint_names)
 
     def _v_names(self) -> list[str]:
-        base = ["vx", "vy", "vz", "wx", "wy", "wz"] if self.root == "free_flyer" else ["vx", "vy", "wz"]
+        base = (["vx", "vy", "vz", "wx", "wy", "wz"] if self.root == "free_flyer"
+                else ["vx", "vy", "wz"])
         return ["base." + b for b in base] + list(self.joint_names)
 
 

@@ -1,0 +1,122 @@
+"""record: topics to a rosbag2-compatible MCAP bag, from the serialized messages.
+
+    ros2 run ramp_bringup_scripts record --out DIR [--topics T ...]
+        [--ros-args -p use_sim_time:=true]
+
+Subscribes raw (no decode, no re-encode) to every topic it discovers (or the ones named),
+with a QoS adapted to the publishers' offered profiles, which it stores in the channel
+metadata. Log times come from the node's clock, so with ``use_sim_time`` a bag carries the
+simulation's time. SIGINT or SIGTERM finalises the bag; after a SIGKILL the completed chunks
+still read (see bag.py).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from functools import partial
+
+import rclpy
+from ramp_msgs_py.qos import qos_to_dict, subscription_for
+from ramp_msgs_py.schemas import message_definition
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from .bag import BagWriter, TopicInfo
+
+# Topics every ROS node carries, recorded only when asked for by name.
+_NOISE = ("/rosout", "/parameter_events")
+
+
+def message_class(type_name: str):
+    """The Python class of ``pkg/msg/Type``."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+class Recorder(Node):
+    """Discovers topics and writes every message it receives to a BagWriter."""
+
+    def __init__(self, writer: BagWriter, topics: list[str] | None = None,
+                 discovery_period: float = 0.1):
+        super().__init__("ramp_recorder")
+        self.writer = writer
+        self.wanted = {self.resolve_topic_name(t) for t in topics} if topics else None
+        self._recording: dict[str, object] = {}
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        # Wall-clock timers: discovery and chunk flushes go on when sim time stands still.
+        self.create_timer(discovery_period, self.discover, clock=wall)
+        self.create_timer(1.0, self._flush, clock=wall)
+        self.discover()
+
+    def discover(self) -> None:
+        for name, types in self.get_topic_names_and_types():
+            if name in self._recording:
+                continue
+            if self.wanted is not None and name not in self.wanted:
+                continue
+            if self.wanted is None and name in _NOISE:
+                continue
+            publishers = self.get_publishers_info_by_topic(name)
+            if not publishers:
+                continue
+            type_name = types[0]
+            try:
+                cls = message_class(type_name)
+                schema = message_definition(type_name)
+            except (ImportError, AttributeError, ValueError) as exc:
+                self.get_logger().warning(f"not recording {name} ({type_name}): {exc}",
+                                          once=True)
+                continue
+            offered = [p.qos_profile for p in publishers]
+            info = TopicInfo(name, type_name, [qos_to_dict(q) for q in offered],
+                             str(publishers[0].topic_type_hash))
+            self.writer.add_topic(info, schema)
+            self._recording[name] = self.create_subscription(
+                cls, name, partial(self._on_message, name), subscription_for(offered), raw=True)
+            self.get_logger().info(f"recording {name} [{type_name}]")
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+
+    def _flush(self) -> None:
+        if not self.writer.closed:
+            self.writer.flush()
+
+    @property
+    def recorded_topics(self) -> list[str]:
+        return list(self._recording)
+
+
+def main(args=None) -> int:
+    argv = sys.argv if args is None else args
+    parser = argparse.ArgumentParser(prog="ramp-record", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True, help="bag directory to create")
+    parser.add_argument("--topics", nargs="*", default=None, help="record only these topics")
+    parser.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd")
+    parser.add_argument("--chunk-size", type=int, default=1 << 20, help="bytes")
+    opts = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    try:
+        writer = BagWriter(opts.out, chunk_size=opts.chunk_size, compression=opts.compression)
+    except (FileExistsError, ValueError, OSError) as exc:
+        print(f"ramp-record: {exc}", file=sys.stderr)
+        return 2
+    rclpy.init(args=argv)
+    node = None
+    try:
+        node = Recorder(writer, opts.topics)
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        writer.close()
+        if node is not None:
+            node.get_logger().info(f"bag {opts.out}: {writer.message_count} messages")
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

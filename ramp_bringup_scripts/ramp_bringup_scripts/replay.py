@@ -1,0 +1,128 @@
+"""replay: republish a bag's topics with their recorded timing, and publish /clock.
+
+    ros2 run ramp_bringup_scripts replay BAG_DIR [--rate 2.0] [--loop] [--topics T ...]
+
+Messages go out serialized, as recorded, with each topic's recorded QoS, at their log times
+scaled by ``--rate``. /clock carries the bag's time (so nodes with ``use_sim_time`` follow
+the replay); the bag's own /clock messages are not republished over it. A truncated or
+corrupt bag is replayed up to the damage, after a clear error on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import rclpy
+from ramp_msgs_py.qos import STREAM, qos_from_dict
+from ramp_msgs_py.topics import CLOCK
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from .bag import read_bag
+from .record import message_class
+
+
+class Replayer(Node):
+    """Publishes a bag's messages against the wall clock."""
+
+    def __init__(self, bag_dir: str, rate: float = 1.0, topics: list[str] | None = None,
+                 clock_period: float = 0.01):
+        super().__init__("ramp_replay")
+        if not rate > 0.0:
+            raise ValueError(f"rate must be positive, not {rate}")
+        self.rate = rate
+        self.clock_period = clock_period
+        contents, messages = read_bag(bag_dir)
+        self.errors = contents.errors
+        wanted = {self.resolve_topic_name(t) for t in topics} if topics else None
+        self.messages = [m for m in messages
+                         if m.topic != "/" + CLOCK and (wanted is None or m.topic in wanted)]
+        self.publishers_ = {}
+        for name, info in contents.topics.items():
+            if name == "/" + CLOCK or (wanted is not None and name not in wanted):
+                continue
+            qos = qos_from_dict(info.offered_qos_profiles[0]) if info.offered_qos_profiles \
+                else STREAM
+            self.publishers_[name] = self.create_publisher(message_class(info.type), name, qos)
+        self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM)
+        self.published = 0
+
+    def wait_for_subscribers(self, timeout: float) -> None:
+        """Give late joiners a moment: wait until every topic has a subscriber, or timeout."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if all(p.get_subscription_count() > 0 for p in self.publishers_.values()):
+                return
+            time.sleep(0.01)
+
+    def play_once(self) -> int:
+        """Publish every message at its time; returns how many went out."""
+        if not self.messages:
+            return 0
+        t0_bag = self.messages[0].log_time_ns
+        t0_wall = time.monotonic()
+        last_clock = None
+        count = 0
+        for msg in self.messages:
+            target = t0_wall + (msg.log_time_ns - t0_bag) / 1e9 / self.rate
+            while True:  # publish /clock while waiting, so sim-time nodes keep ticking
+                now = time.monotonic()
+                bag_now = t0_bag + int((now - t0_wall) * self.rate * 1e9)
+                if last_clock is None or now - last_clock >= self.clock_period:
+                    self._publish_clock(min(bag_now, msg.log_time_ns))
+                    last_clock = now
+                if now >= target:
+                    break
+                time.sleep(min(target - now, self.clock_period))
+            self._publish_clock(msg.log_time_ns)
+            self.publishers_[msg.topic].publish(msg.data)
+            count += 1
+        self.published += count
+        return count
+
+    def _publish_clock(self, t_ns: int) -> None:
+        out = Clock()
+        out.clock.sec, out.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
+        self.clock_pub.publish(out)
+
+
+def main(args=None) -> int:
+    argv = sys.argv if args is None else args
+    parser = argparse.ArgumentParser(prog="ramp-replay", description=__doc__.splitlines()[0])
+    parser.add_argument("bag", help="bag directory (metadata.yaml + .mcap)")
+    parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor")
+    parser.add_argument("--loop", action="store_true", help="start again at the end")
+    parser.add_argument("--topics", nargs="*", default=None, help="replay only these topics")
+    parser.add_argument("--wait", type=float, default=2.0,
+                        help="seconds to wait for subscribers before playing")
+    opts = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    status = 0
+    try:
+        node = Replayer(opts.bag, opts.rate, opts.topics)
+        for err in node.errors:
+            print(f"ramp-replay: {err}", file=sys.stderr)
+            status = 3
+        node.wait_for_subscribers(opts.wait)
+        while True:
+            node.play_once()
+            if not opts.loop or not node.messages:
+                break
+        node.get_logger().info(f"replayed {node.published} messages")
+    except (FileNotFoundError, ValueError, KeyError) as exc:
+        print(f"ramp-replay: {exc}", file=sys.stderr)
+        status = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,255 @@
+"""Bags: the writer against an independent reader (rosbags), SIGKILL survival, and record /
+replay of real DDS traffic through the installed executables."""
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+import yaml
+from ramp_bringup_scripts.bag import BagWriter, TopicInfo, read_bag
+from ramp_msgs_py.qos import LATCHED, STREAM, qos_to_dict
+from ramp_msgs_py.schemas import message_definition
+from rclpy.serialization import deserialize_message
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from test_workspace import ros2_run_path
+
+
+def joint_state(k: int) -> JointState:
+    msg = JointState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 10_000_000, 1_000_000_000)
+    msg.name = ["lf_joint1", "lf_joint2"]
+    msg.position = [0.001 * k, -0.002 * k]
+    return msg
+
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+def cdr(msg: object) -> bytes:
+    """CDR bytes as they travel over DDS, by an independent serializer (rosbags)."""
+    return bytes(TYPESTORE.serialize_cdr(msg, msg.__msgtype__))
+
+
+def cdr_joint_state(k: int) -> bytes:
+    t = TYPESTORE.types
+    stamp = t["builtin_interfaces/msg/Time"](*divmod(k * 10_000_000, 1_000_000_000))
+    header = t["std_msgs/msg/Header"](stamp=stamp, frame_id="")
+    return cdr(t["sensor_msgs/msg/JointState"](
+        header=header, name=["lf_joint1", "lf_joint2"],
+        position=np.array([0.001 * k, -0.002 * k]), velocity=np.array([]),
+        effort=np.array([])))
+
+
+def write_sample_bag(path: Path, n: int = 50) -> None:
+    with BagWriter(path, chunk_size=512) as bag:
+        bag.add_topic(TopicInfo("/joint_states", "sensor_msgs/msg/JointState",
+                                [qos_to_dict(STREAM)]),
+                      message_definition("sensor_msgs/msg/JointState"))
+        bag.add_topic(TopicInfo("/robot_description", "std_msgs/msg/String",
+                                [qos_to_dict(LATCHED)]),
+                      message_definition("std_msgs/msg/String"))
+        bag.write("/robot_description", 1_000,
+                  cdr(TYPESTORE.types["std_msgs/msg/String"](data="<robot/>")))
+        for k in range(n):
+            bag.write("/joint_states", 2_000 + k * 10_000_000, cdr_joint_state(k))
+
+
+def test_bag_layout_is_rosbag2_mcap(tmp_path):
+    write_sample_bag(tmp_path / "bag")
+    meta = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    assert info["version"] == 9 and info["storage_identifier"] == "mcap"
+    assert info["message_count"] == 51
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in info["topics_with_message_count"]}
+    assert counts == {"/joint_states": 50, "/robot_description": 1}
+    from mcap.reader import make_reader
+    with open(tmp_path / "bag" / info["relative_file_paths"][0], "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        assert summary.statistics.message_count == 51
+        assert summary.statistics.chunk_count > 1  # chunked
+        assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+        assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+        for channel in summary.channels.values():
+            qos = yaml.safe_load(channel.metadata["offered_qos_profiles"])
+            assert qos[0]["reliability"] == "reliable"
+        assert {i.compression for i in summary.chunk_indexes} == {"zstd"}
+
+
+def test_independent_reader_decodes_the_bag(tmp_path):
+    write_sample_bag(tmp_path / "bag")
+    with AnyReader([tmp_path / "bag"], default_typestore=TYPESTORE) as reader:
+        assert {c.topic for c in reader.connections} == {"/joint_states", "/robot_description"}
+        positions = [reader.deserialize(raw, c.msgtype).position[0]
+                     for c, _, raw in reader.messages() if c.topic == "/joint_states"]
+    assert positions == pytest.approx([0.001 * k for k in range(50)])
+
+
+KILL_WRITER = textwrap.dedent("""
+    import sys, time
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    from ramp_bringup_scripts.bag import BagWriter, TopicInfo
+    from ramp_msgs_py.schemas import message_definition
+    bag = BagWriter(sys.argv[1], chunk_size=2048)
+    bag.add_topic(TopicInfo("/events", "std_msgs/msg/String"),
+                  message_definition("std_msgs/msg/String"))
+    k = 0
+    while True:  # until killed
+        bag.write("/events", 1000 + k, serialize_message(String(data="event %d " % k + "x" * 50)))
+        k += 1
+""")
+
+
+def test_completed_chunks_survive_sigkill(tmp_path):
+    bag_dir = tmp_path / "bag"
+    proc = subprocess.Popen([sys.executable, "-c", KILL_WRITER, str(bag_dir)])
+    meta = bag_dir / "metadata.yaml"
+    try:
+        deadline = time.monotonic() + 60
+        flushed = 0
+        while flushed < 500 and time.monotonic() < deadline and proc.poll() is None:
+            if meta.is_file():
+                flushed = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"][
+                    "message_count"]
+            time.sleep(0.02)
+        assert flushed >= 500, "the writer never flushed"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+    assert info["custom_data"]["complete"] == "false"
+    contents, messages = read_bag(bag_dir)
+    texts = [deserialize_message(m.data, String).data for m in messages]
+    assert contents.errors  # the summary is missing: read record by record
+    # every message the last metadata.yaml counts is in a completed chunk, in order
+    assert len(texts) >= info["message_count"]
+    assert texts[:info["message_count"]] == [f"event {k} " + "x" * 50
+                                            for k in range(info["message_count"])]
+
+
+def test_corrupt_bag_reads_up_to_the_damage(tmp_path):
+    write_sample_bag(tmp_path / "bag")
+    mcap = next((tmp_path / "bag").glob("*.mcap"))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: len(data) // 2])
+    contents, messages = read_bag(tmp_path / "bag")
+    got = [m for m in messages if m.topic == "/joint_states"]
+    assert contents.errors and "damaged" in contents.errors[-1]
+    assert 0 < len(got) < 50
+    positions = [deserialize_message(m.data, JointState).position[0] for m in got]
+    assert positions == pytest.approx([0.001 * k for k in range(len(got))])
+
+
+# --- record and replay over DDS -----------------------------------------------------------
+
+def spin_until(executor, condition, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.05)
+    return True
+
+
+@pytest.fixture
+def ros_node():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("bag_test", context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    yield node, executor
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+def test_record_then_replay_over_dds(ros_node, tmp_path):
+    node, executor = ros_node
+    names = {p: node.resolve_topic_name(p) for p in ("joint_states", "robot_description")}
+    js_pub = node.create_publisher(JointState, "joint_states", STREAM)
+    desc_pub = node.create_publisher(String, "robot_description", LATCHED)
+    desc_pub.publish(String(data="<robot name='r'/>"))
+    bag_dir = tmp_path / "bag"
+    recorder = subprocess.Popen([str(ros2_run_path("ramp_bringup_scripts", "record")),
+                                 "--out", str(bag_dir), "--topics", *names.values()],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        assert spin_until(executor, lambda: js_pub.get_subscription_count() > 0
+                          and desc_pub.get_subscription_count() > 0), "recorder never subscribed"
+        for k in range(40):
+            js_pub.publish(joint_state(k))
+            executor.spin_once(timeout_sec=0.005)
+        # the recorder is reliable: wait until its metadata counts everything, then stop it
+        meta = bag_dir / "metadata.yaml"
+
+        def all_flushed():
+            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+            return info["message_count"] >= 41
+        assert spin_until(executor, all_flushed, timeout=30)
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        out, _ = recorder.communicate(timeout=30)
+    assert recorder.returncode == 0, out
+    info = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["custom_data"]["complete"] == "true"
+    with AnyReader([bag_dir], default_typestore=TYPESTORE) as reader:
+        recorded = [(c.topic, reader.deserialize(raw, c.msgtype))
+                    for c, _, raw in reader.messages()]
+    js = [m.position[0] for t, m in recorded if t == names["joint_states"]]
+    assert js == pytest.approx([0.001 * k for k in range(40)])
+    assert [m.data for t, m in recorded if t == names["robot_description"]] == ["<robot name='r'/>"]
+
+    # replay: same counts, same order, on the same topics
+    node.destroy_publisher(js_pub)
+    node.destroy_publisher(desc_pub)
+    got, described = [], []  # per topic: DDS orders messages within a topic, not across
+    node.create_subscription(JointState, "joint_states", lambda m: got.append(m.position[0]),
+                             STREAM)
+    node.create_subscription(String, "robot_description", lambda m: described.append(m.data),
+                             LATCHED)
+    clock = []
+    node.create_subscription(Clock, "clock", lambda m: clock.append(
+        m.clock.sec * 1_000_000_000 + m.clock.nanosec), STREAM)
+    replay = subprocess.Popen([str(ros2_run_path("ramp_bringup_scripts", "replay")),
+                               str(bag_dir), "--rate", "4", "--wait", "10"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        last = info["starting_time"]["nanoseconds_since_epoch"] + info["duration"]["nanoseconds"]
+        spin_until(executor, lambda: replay.poll() is not None, 60)
+        assert spin_until(executor, lambda: len(got) >= 40 and described and clock
+                          and clock[-1] == last, 5), replay.communicate()[0]
+    finally:
+        if replay.poll() is None:
+            replay.send_signal(signal.SIGINT)
+        out, _ = replay.communicate(timeout=30)
+    assert replay.returncode == 0, out
+    assert described == ["<robot name='r'/>"]
+    assert got == pytest.approx([0.001 * k for k in range(40)])
+    # /clock carries the bag's time, forward only, up to its last message
+    assert clock == sorted(clock) and clock[-1] == last
+
+
+def test_replay_of_a_missing_bag_says_so(tmp_path):
+    out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "replay")),
+                          str(tmp_path / "nothing")], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "nothing" in out.stderr
+
+
+def test_record_refuses_an_existing_bag(tmp_path):
+    write_sample_bag(tmp_path / "bag")
+    out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "record")), "--out",
+                          str(tmp_path / "bag")], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "not empty" in out.stderr
