@@ -40,7 +40,8 @@ class BagWriter:
     """Writes one bag directory; ``close()`` finalises the MCAP summary and metadata.yaml."""
 
     def __init__(self, directory: str | os.PathLike, chunk_size: int = 1 << 20,
-                 flush_period_ns: int = 1_000_000_000, compression: str = "zstd"):
+                 flush_period_ns: int = 1_000_000_000, compression: str = "zstd",
+                 custom_data: dict[str, str] | None = None):
         self.dir = Path(directory)
         if self.dir.exists() and any(self.dir.iterdir()):
             raise FileExistsError(f"bag directory {self.dir} exists and is not empty")
@@ -65,6 +66,8 @@ class BagWriter:
         self.start_ns: int | None = None
         self.end_ns: int | None = None
         self.closed = False
+        # rosbag2's custom_data: our run identity and wall times, plus "complete"
+        self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
         self._write_metadata()
 
     def add_topic(self, topic: TopicInfo, schema_text: str) -> None:
@@ -148,7 +151,7 @@ class BagWriter:
                        "starting_time": {"nanoseconds_since_epoch": start},
                        "duration": {"nanoseconds": duration},
                        "message_count": self.message_count}],
-            "custom_data": {"complete": "true" if self.closed else "false"},
+            "custom_data": {**self.custom_data, "complete": "true" if self.closed else "false"},
             "ros_distro": "jazzy",
         }}
         tmp = self.dir / (METADATA + ".tmp")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import time
 from functools import partial
 
 import rclpy
@@ -89,6 +90,13 @@ class Recorder(Node):
         return list(self._recording)
 
 
+def _key_value(text: str) -> tuple[str, str]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise ValueError(f"--meta takes KEY=VALUE, not {text!r}")
+    return key, value
+
+
 def main(args=None) -> int:
     argv = sys.argv if args is None else args
     parser = argparse.ArgumentParser(prog="ramp-record", description=__doc__.splitlines()[0])
@@ -96,9 +104,14 @@ def main(args=None) -> int:
     parser.add_argument("--topics", nargs="*", default=None, help="record only these topics")
     parser.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd")
     parser.add_argument("--chunk-size", type=int, default=1 << 20, help="bytes")
+    parser.add_argument("--meta", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="entries for metadata.yaml's custom_data (the run's identity)")
     opts = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     try:
-        writer = BagWriter(opts.out, chunk_size=opts.chunk_size, compression=opts.compression)
+        custom = dict(_key_value(kv) for kv in opts.meta)
+        custom["wall_start_ns"] = str(time.time_ns())
+        writer = BagWriter(opts.out, chunk_size=opts.chunk_size, compression=opts.compression,
+                           custom_data=custom)
     except (FileExistsError, ValueError, OSError) as exc:
         print(f"ramp-record: {exc}", file=sys.stderr)
         return 2
@@ -110,6 +123,7 @@ def main(args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        writer.custom_data["wall_end_ns"] = str(time.time_ns())
         writer.close()
         if node is not None:
             node.get_logger().info(f"bag {opts.out}: {writer.message_count} messages")

@@ -12,4 +12,4 @@ class GripperState(IntEnum):
 
 # Kinds of ramp/events (a JSON object each, {"t", "kind", ...}).
 EVENT_KINDS = ("phase_start", "grasped", "released", "grasp_failed", "detached", "singularity",
-               "goal_reached", "error")
+               "joint_limit", "goal_reached", "timeout", "error")

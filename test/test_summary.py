@@ -1,0 +1,127 @@
+"""summary.json figures from a bag whose contents the test fixes, computed by hand here."""
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.serialization import serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String, UInt8
+
+from ramp_bringup_scripts.bag import BagWriter, TopicInfo
+from ramp_bringup_scripts.summary import summarize
+from ramp_msgs_py import events
+from ramp_msgs_py.schemas import message_definition
+from ramp_planner.kinematics import manipulability
+
+S = 1_000_000_000
+
+
+class Bag:
+    def __init__(self, path, **custom):
+        self.writer = BagWriter(path, custom_data=custom)
+
+    def put(self, topic, t, msg):
+        type_name = f"{type(msg).__module__.split('.')[0]}/msg/{type(msg).__name__}"
+        self.writer.add_topic(TopicInfo(topic, type_name), message_definition(type_name))
+        self.writer.write(topic, int(round(t * S)), serialize_message(msg))
+
+
+def wrench(f, m=(0.0, 0.0, 0.0)):
+    w = WrenchStamped()
+    w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = f
+    w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = m
+    return w
+
+
+def odom(x, yaw):
+    o = Odometry()
+    o.pose.pose.position.x = x
+    o.pose.pose.orientation.z, o.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return o
+
+
+def test_summary_figures(tmp_path, hubrobo):
+    bag = Bag(tmp_path / "bag", scenario="hubrobo_pmd", robot="hubrobo", method="ramp",
+              alpha="0.5", wall_start_ns=str(10 * S), wall_end_ns=str(13 * S + S // 2))
+    for limb in ("lf", "lh", "rf"):
+        bag.put(f"/grippers/{limb}/state", 0.0, UInt8(data=1))
+    bag.put("/grippers/rh/state", 0.0, UInt8(data=0))
+    # grasping samples: |F| = 5, 3, 1; |M| = 0.5, 0.2; pulls (force on robot along -z): 0.4, 0.8
+    bag.put("/grippers/lf/wrench", 0.5, wrench((3.0, 0.0, 4.0), (0.3, 0.4, 0.0)))
+    bag.put("/grippers/lh/wrench", 0.5, wrench((0.0, 0.0, 0.0)))  # |F| = 0
+    bag.put("/grippers/rf/wrench", 1.0, wrench((0.0, math.sqrt(9 - 0.64),
+                                                  -0.8), (0.0, 0.2, 0.0)))
+    bag.put("/grippers/lh/wrench", 1.5, wrench((0.0, math.sqrt(1 - 0.16), -0.4)))
+    bag.put("/grippers/rh/wrench", 1.5, wrench((0.0, 0.0, -7.0)))  # open: not counted
+    bag.put("/grippers/rf/state", 2.0, UInt8(data=2))
+    bag.put("/grippers/rf/wrench", 2.5, wrench((0.0, 0.0, -9.0)))  # detached: not counted
+    bag.put("/odom", 0.0, odom(0.10, 0.0))
+    bag.put("/odom", 1.0, odom(0.25, math.radians(12.0)))
+    bag.put("/odom", 2.0, odom(0.22, math.radians(-5.0)))
+    q = hubrobo.stance_q()
+    bent = hubrobo.set_joint_positions(q, "lh", [0.2, 0.9, -0.4])
+    for t, qq in ((0.0, q), (1.0, bent)):
+        js = JointState(name=list(hubrobo.joint_names),
+                        position=[float(qq[i]) for limb in hubrobo.limbs.values()
+                                  for i in limb.q_idx])
+        bag.put("/joint_states", t, js)
+    for t in (0.0, 1.0, 2.5):
+        c = Clock()
+        c.clock.sec, c.clock.nanosec = divmod(int((t + 100.0) * S), S)
+        bag.put("/clock", t, c)
+    bag.put("/ramp/events", 0.1, String(data=events.encode("phase_start", 0.1,
+                                                              lrst_solve_ms=12.0)))
+    bag.put("/ramp/events", 0.2, String(data="not json"))
+    bag.put("/ramp/events", 1.6, String(data=events.encode("phase_start", 1.6,
+                                                              lrst_solve_ms=20.0)))
+    bag.put("/ramp/events", 1.7, String(data=events.encode("phase_start", 1.7,
+                                                              lrst_solve_ms=30.0)))
+    bag.put("/ramp/events", 2.0, String(data=events.encode("detached", 2.0, limb="rf",
+                                                              pull_N=0.95)))
+    bag.writer.close()
+
+    s = summarize(tmp_path / "bag")
+    assert (s["scenario"], s["robot"], s["method"], s["alpha"]) == ("hubrobo_pmd", "hubrobo",
+                                                                    "ramp", 0.5)
+    assert s["outcome"] == "detached"
+    assert s["sim_time_s"] == pytest.approx(2.5)
+    assert s["wall_time_s"] == pytest.approx(3.5)
+    assert s["distance_advanced_m"] == pytest.approx(0.12)
+    assert s["max_grf_N"] == pytest.approx(5.0)
+    assert s["mean_grf_N"] == pytest.approx((5.0 + 0.0 + 3.0 + 1.0) / 4)
+    assert s["max_grm_Nm"] == pytest.approx(0.5)
+    assert s["mean_grm_Nm"] == pytest.approx((0.5 + 0.0 + 0.2 + 0.0) / 4)
+    assert s["max_pull_N"] == pytest.approx(0.8)
+    assert s["max_base_attitude_deg"] == pytest.approx(12.0)
+    assert s["min_manipulability"] == pytest.approx(
+        min(manipulability(hubrobo, qq, limb) for qq in (q, bent) for limb in hubrobo.limbs))
+    assert s["detachments"] == [{"t": 2.0, "limb": "rf", "pull_N": 0.95}]
+    assert s["lrst_solve_ms"] == {"median": 20.0, "max": 30.0}
+
+
+def test_summary_of_a_run_with_no_terminal_event_is_a_timeout(tmp_path):
+    bag = Bag(tmp_path / "bag", scenario="dual_arm_bl", robot="dual_arm", method="bl",
+              alpha="0")
+    bag.put("/ramp/events", 0.5, String(data=events.encode("phase_start", 0.5)))
+    bag.writer.close()
+    s = summarize(tmp_path / "bag")
+    assert s["outcome"] == "timeout" and s["lrst_solve_ms"] is None and s["max_pull_N"] == 0.0
+
+
+def test_summary_needs_the_robot(tmp_path):
+    Bag(tmp_path / "bag").writer.close()
+    with pytest.raises(ValueError, match="no known robot"):
+        summarize(tmp_path / "bag")
+
+
+def test_events_refuse_nan_and_unknown_kinds():
+    with pytest.raises(ValueError, match="unknown event kind"):
+        events.encode("exploded", 0.0)
+    with pytest.raises(ValueError, match="pull_N is nan"):
+        events.encode("detached", 0.0, pull_N=float("nan"))
+    assert events.decode(events.encode("grasped", 1.5, limb="lf")) == {
+        "t": 1.5, "kind": "grasped", "limb": "lf"}
+    assert np.isfinite(events.decode('{"t": 0, "kind": "error"}')["t"])
