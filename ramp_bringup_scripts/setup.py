@@ -11,6 +11,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/scenarios", glob("scenarios/*.yaml")),
         # `ros2 run` looks only in <prefix>/lib/<package>; pip puts console scripts in bin/.
         ("lib/" + package_name, glob("scripts/*")),
     ],

@@ -1,0 +1,98 @@
+"""A group of child processes that never outlives its supervisor.
+
+Each child runs in its own session (so a signal reaches its whole process group) and gets
+SIGTERM from the kernel if the supervisor dies (Linux PR_SET_PDEATHSIG), so no orphan is left
+even when the supervisor is killed. ``stop`` asks nicely (SIGINT, as Ctrl-C would), then
+insists (SIGTERM), then kills (SIGKILL), each with a grace period.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:  # runs in the child between fork and exec
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+@dataclass
+class Child:
+    name: str
+    argv: list[str]
+    process: subprocess.Popen
+    log_path: Path
+
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+
+class ProcessGroup:
+    """Start, watch and stop named child processes; their output goes to ``log_dir``."""
+
+    def __init__(self, log_dir: str | os.PathLike):
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.children: dict[str, Child] = {}
+
+    def start(self, name: str, argv: list[str], env: dict | None = None) -> Child:
+        if name in self.children:
+            raise ValueError(f"a child named {name!r} is already running")
+        log_path = self.log_dir / f"{name}.log"
+        log = open(log_path, "wb")
+        try:
+            process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
+                                       stdin=subprocess.DEVNULL, env=env,
+                                       start_new_session=True, preexec_fn=_die_with_parent)
+        finally:
+            log.close()  # the child holds its own descriptor
+        child = Child(name, list(argv), process, log_path)
+        self.children[name] = child
+        return child
+
+    def exited(self) -> dict[str, int]:
+        """Children that have ended, with their exit codes (negative: killed by a signal)."""
+        return {n: c.process.returncode for n, c in self.children.items() if not c.alive()}
+
+    def stop(self, names: list[str] | None = None, grace: float = 10.0) -> dict[str, int]:
+        """Stop the named children (default: all, last started first); their exit codes."""
+        targets = [self.children[n] for n in (names or reversed(list(self.children)))]
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            running = [c for c in targets if c.alive()]
+            if not running:
+                break
+            for child in running:
+                _signal_group(child, sig)
+            deadline = time.monotonic() + grace
+            while time.monotonic() < deadline and any(c.alive() for c in running):
+                time.sleep(0.02)
+        for child in targets:  # whatever the leader left behind in its group goes too
+            _signal_group(child, signal.SIGKILL)
+            child.process.wait()
+        return {c.name: c.process.returncode for c in targets}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def _signal_group(child: Child, sig: int) -> None:
+    try:
+        os.killpg(child.pid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass

@@ -1,0 +1,90 @@
+"""Scenarios: the paper's cases as YAML files (DESIGN.md's table), installed to
+share/ramp_bringup_scripts/scenarios/, loaded and checked before anything starts."""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from ramp_msgs_py.naming import LIMBS
+
+PACKAGE = "ramp_bringup_scripts"
+METHODS = ("bl", "ramp", "ramp_qp")
+_KEYS = {"scenario", "robot", "method", "alpha", "timeout_s", "planner", "sim"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    robot: str
+    method: str
+    alpha: float
+    timeout_s: float  # simulated seconds before the run counts as a timeout
+    planner: dict = field(default_factory=dict)  # planner node parameters
+    sim: dict = field(default_factory=dict)  # sim_bridge node parameters
+    path: Path | None = None
+
+
+def scenario_dir() -> Path:
+    """share/ramp_bringup_scripts/scenarios, by ament_index, the prefix, or the source tree."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        installed = Path(get_package_share_directory(PACKAGE)) / "scenarios"
+        if installed.is_dir():
+            return installed
+    except (ImportError, LookupError, ValueError, OSError):
+        pass
+    for candidate in (Path(sys.prefix) / "share" / PACKAGE / "scenarios",
+                      Path(__file__).resolve().parent.parent / "scenarios"):
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError(f"no share/{PACKAGE}/scenarios directory")
+
+
+def scenario_names() -> list[str]:
+    return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
+
+
+def load_scenario(name_or_path: str) -> Scenario:
+    """A scenario by name (see scenario_names) or from a YAML path; ValueError if it is bad."""
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = scenario_dir() / f"{name_or_path}.yaml"
+        if not path.is_file():
+            raise ValueError(f"unknown scenario {name_or_path!r}; scenarios: "
+                             f"{', '.join(scenario_names())}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"{path}: cannot read: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: a scenario is a mapping")
+    unknown = set(data) - _KEYS
+    missing = {"scenario", "robot", "method", "alpha", "timeout_s"} - set(data)
+    if unknown or missing:
+        raise ValueError(f"{path}: " + "; ".join(
+            ([f"unknown keys {sorted(unknown)}"] if unknown else [])
+            + ([f"missing keys {sorted(missing)}"] if missing else [])))
+    if data["robot"] not in LIMBS:
+        raise ValueError(f"{path}: robot must be one of {', '.join(LIMBS)}")
+    if data["method"] not in METHODS:
+        raise ValueError(f"{path}: method must be one of {', '.join(METHODS)}")
+    alpha, timeout = _number(path, data, "alpha"), _number(path, data, "timeout_s")
+    if not 0.0 <= alpha <= 1.0:
+        raise ValueError(f"{path}: alpha must lie in [0, 1], not {alpha}")
+    if timeout <= 0.0:
+        raise ValueError(f"{path}: timeout_s must be positive, not {timeout}")
+    for section in ("planner", "sim"):
+        if not isinstance(data.get(section, {}), dict):
+            raise ValueError(f"{path}: {section} must be a mapping of parameters")
+    return Scenario(str(data["scenario"]), data["robot"], data["method"], alpha, timeout,
+                    dict(data.get("planner") or {}), dict(data.get("sim") or {}), path)
+
+
+def _number(path: Path, data: dict, key: str) -> float:
+    value = data[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{path}: {key} must be a finite number, not {value!r}")
+    return float(value)

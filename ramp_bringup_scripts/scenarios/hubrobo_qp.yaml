@@ -1,0 +1,25 @@
+# hubrobo_qp: LRST with our constrained momentum distribution, up to alpha 1.
+# The asteroid of DESIGN.md: 1e-6 G, contact 4000 N/m and 1 Ns/m, holding force 0.9 N; the
+# periodic crawl gait (hind legs, then front legs), stride 0.08 m, step height 0.04 m, lifts of
+# 0.01 m, 1.5 s a swing and a base move of 0.02 m in 1.5 s between swings: 12 s a cycle, so the
+# 0.40 m goal takes five cycles (60 s).
+scenario: hubrobo_qp
+robot: hubrobo
+method: ramp_qp
+alpha: 1.0
+timeout_s: 80.0
+planner:
+  gait: crawl
+  stride: 0.08
+  step_height: 0.04
+  lift: 0.01
+  swing_period: 1.5
+  base_move: 0.02
+  base_period: 1.5
+  goal_distance: 0.40
+sim:
+  real_time_factor: 0.0
+  contact_stiffness: 4000.0
+  contact_damping: 1.0
+  holding_force: 0.9
+  gravity: 9.80665e-6
