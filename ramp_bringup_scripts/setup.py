@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "ramp-record = ramp_bringup_scripts.record:main",
             "ramp-replay = ramp_bringup_scripts.replay:main",
+            "ramp-report = ramp_bringup_scripts.report:main",
         ],
     },
 )

@@ -3,45 +3,14 @@ import math
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
-from rclpy.serialization import serialize_message
+from bagtools import S, Bag, odom, wrench
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt8
 
-from ramp_bringup_scripts.bag import BagWriter, TopicInfo
 from ramp_bringup_scripts.summary import summarize
 from ramp_msgs_py import events
-from ramp_msgs_py.schemas import message_definition
 from ramp_planner.kinematics import manipulability
-
-S = 1_000_000_000
-
-
-class Bag:
-    def __init__(self, path, **custom):
-        self.writer = BagWriter(path, custom_data=custom)
-
-    def put(self, topic, t, msg):
-        type_name = f"{type(msg).__module__.split('.')[0]}/msg/{type(msg).__name__}"
-        self.writer.add_topic(TopicInfo(topic, type_name), message_definition(type_name))
-        self.writer.write(topic, int(round(t * S)), serialize_message(msg))
-
-
-def wrench(f, m=(0.0, 0.0, 0.0)):
-    w = WrenchStamped()
-    w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = f
-    w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = m
-    return w
-
-
-def odom(x, yaw):
-    o = Odometry()
-    o.pose.pose.position.x = x
-    o.pose.pose.orientation.z, o.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-    return o
-
 
 def test_summary_figures(tmp_path, hubrobo):
     bag = Bag(tmp_path / "bag", scenario="hubrobo_pmd", robot="hubrobo", method="ramp",
@@ -58,9 +27,9 @@ def test_summary_figures(tmp_path, hubrobo):
     bag.put("/grippers/rh/wrench", 1.5, wrench((0.0, 0.0, -7.0)))  # open: not counted
     bag.put("/grippers/rf/state", 2.0, UInt8(data=2))
     bag.put("/grippers/rf/wrench", 2.5, wrench((0.0, 0.0, -9.0)))  # detached: not counted
-    bag.put("/odom", 0.0, odom(0.10, 0.0))
-    bag.put("/odom", 1.0, odom(0.25, math.radians(12.0)))
-    bag.put("/odom", 2.0, odom(0.22, math.radians(-5.0)))
+    bag.put("/odom", 0.0, odom((0.10, 0.0, 0.0), 0.0))
+    bag.put("/odom", 1.0, odom((0.25, 0.0, 0.0), math.radians(12.0)))
+    bag.put("/odom", 2.0, odom((0.22, 0.0, 0.0), math.radians(-5.0)))
     q = hubrobo.stance_q()
     bent = hubrobo.set_joint_positions(q, "lh", [0.2, 0.9, -0.4])
     for t, qq in ((0.0, q), (1.0, bent)):

@@ -14,7 +14,8 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("ramp_msgs_py", "ramp_planner", "ramp_sim_bridge", "ramp_bringup_scripts")
 # package -> executables `ros2 run` must find (they arrive with the issues that build them)
-EXECUTABLES = {"ramp_planner": ("describe",), "ramp_bringup_scripts": ("record", "replay")}
+EXECUTABLES = {"ramp_planner": ("describe",),
+               "ramp_bringup_scripts": ("record", "replay", "report")}
 
 
 def ros2_run_path(package: str, executable: str) -> Path:

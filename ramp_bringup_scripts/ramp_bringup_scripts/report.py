@@ -1,0 +1,312 @@
+"""report: plots and comparison tables from run folders, made from bags and summaries only.
+
+    ros2 run ramp_bringup_scripts report RUN_DIR [RUN_DIR ...] --out DIR
+
+Per run (in ``RUN_DIR/report/``): force and moment time histories of every gripper while it
+grasps, and snapshots of the robot at several instants with the swing paths in blue and the
+base path in pink (the paper's Figs. 2 and 4). Across runs (in ``--out``): ``report.md`` with
+the quadruped table (outcome, distance, maximum tension against the holding force, first
+detachment) and the dual-arm table (maximum and mean reactions of the fixed limb relative to
+BL, base attitude change), the fixed limb's force and moment histories (Fig. 5) and the
+relative maxima and means (Fig. 6).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pinocchio as pin  # noqa: E402
+
+from .rundata import RunData, load_run  # noqa: E402
+from .summary import summarize  # noqa: E402
+
+SWING_COLOR, BASE_COLOR = "tab:blue", "hotpink"
+# The paper's Fig. 5 colours, and ours for the constrained distribution.
+CASE_COLORS = {"bl": "red", "lrst": "gold", "pmd": "tab:blue", "fmd": "purple", "qp": "green"}
+
+
+def case_of(scenario: str) -> str:
+    return scenario.rsplit("_", 1)[-1] if scenario else "?"
+
+
+# --- per run -------------------------------------------------------------------------------
+
+def history_plot(run: RunData, holding_force: float | None, path: Path) -> None:
+    """|F|, |M| and the tension of every gripper while it grasps."""
+    from ramp_planner.robots import load_robot
+    normal = load_robot(run.robot).surface_normal
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
+    for limb in run.limbs:
+        f, m = run.force[limb], run.moment[limb]
+        mask = np.array([run.grasping_at(limb, t) for t in f.t], dtype=bool)
+        if not mask.any():
+            continue
+        t = f.t[mask]
+        axes[0].plot(t, np.linalg.norm(f.values[mask], axis=1), label=limb)
+        axes[1].plot(t, np.linalg.norm(m.values[mask], axis=1), label=limb)
+        axes[2].plot(t, np.maximum(0.0, -(f.values[mask] @ normal)), label=limb)
+    if holding_force:
+        axes[2].axhline(holding_force, color="k", ls="--", lw=1, label="holding force")
+    axes[0].set_ylabel("|force| [N]")
+    axes[1].set_ylabel("|moment| [N m]")
+    axes[2].set_ylabel("tension [N]")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    fig.suptitle(f"{run.identity.get('scenario', run.robot)}: reactions on grasping grippers")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _base_outline(robot) -> np.ndarray:
+    """The base_link's visual box in the base frame (a closed polygon in x-y), from the URDF."""
+    box = ET.fromstring(robot.urdf_xml).find("./link[@name='base_link']/visual/geometry/box")
+    sx, sy, _ = (float(v) for v in box.get("size").split())
+    return np.array([[sx, sy], [-sx, sy], [-sx, -sy], [sx, -sy], [sx, sy]]) / 2
+
+
+def robot_lines(robot, q: np.ndarray, data) -> tuple[list[np.ndarray], np.ndarray]:
+    """World points of each limb (joint 1, 2, 3, gripper) and the base outline at q."""
+    pin.framesForwardKinematics(robot.model, data, q)
+    limbs = []
+    for limb in robot.limbs.values():
+        pts = [data.oMi[j].translation.copy() for j in limb.joint_ids]
+        pts.append(data.oMf[limb.frame_id].translation.copy())
+        limbs.append(np.array(pts))
+    base = robot.base_placement(q)
+    outline = np.array([base.act(np.array([x, y, 0.0])) for x, y in _base_outline(robot)])
+    return limbs, outline
+
+
+def _configurations(robot, run: RunData, times):
+    q0 = robot.stance_q()
+    q_index = {n: int(i) for lb in robot.limbs.values() for n, i in zip(lb.joint_names, lb.q_idx)}
+    cols = [q_index[n] for n in run.joint_names]
+    out = []
+    for t in times:
+        q = np.array(q0)
+        joints, pos, quat = (run.joints.at(t), run.base_position.at(t),
+                             run.base_orientation.at(t))
+        if joints is not None:
+            ok = np.isfinite(joints)
+            q[np.array(cols)[ok]] = joints[ok]
+        if pos is not None and quat is not None:
+            placement = pin.XYZQUATToSE3(np.r_[pos, quat / np.linalg.norm(quat)])
+            q = robot.with_base(q, placement)
+        out.append(q)
+    return out
+
+
+def snapshots_plot(run: RunData, path: Path, count: int = 6) -> None:
+    """The robot at ``count`` instants, swing paths (blue) and base path (pink) up to each."""
+    from ramp_planner.robots import load_robot
+    robot = load_robot(run.robot)
+    data = robot.new_data()
+    t_all = run.joints.t
+    if t_all.size == 0:
+        return
+    instants = np.linspace(t_all[0], t_all[-1], count)
+    # gripper paths: every joint-state sample, the grippers that are not grasping then
+    qs = _configurations(robot, run, t_all)
+    grippers = []
+    for q in qs:
+        pin.framesForwardKinematics(robot.model, data, q)
+        grippers.append([data.oMf[lb.frame_id].translation.copy() for lb in robot.limbs.values()])
+    grippers = np.array(grippers)
+    swinging = np.array([[not run.grasping_at(limb, t) for limb in run.limbs] for t in t_all])
+    base = np.array([robot.base_placement(q).translation for q in qs])
+    planar = robot.root == "planar"
+    fig = plt.figure(figsize=(4.2 * 3, 3.6 * ((count + 2) // 3)))
+    for k, (t, q) in enumerate(zip(instants, _configurations(robot, run, instants))):
+        ax = fig.add_subplot((count + 2) // 3, 3, k + 1, **({} if planar else {"projection": "3d"}))
+        upto = t_all <= t + 1e-9
+        limbs, outline = robot_lines(robot, q, data)
+        dims = (0, 1) if planar else (0, 1, 2)
+        for j in range(len(robot.limbs)):
+            sel = upto & swinging[:, j]
+            if sel.any():
+                ax.plot(*(grippers[sel, j, d] for d in dims), ".", color=SWING_COLOR, ms=1.5)
+        ax.plot(*(base[upto, d] for d in dims), color=BASE_COLOR, lw=2)
+        for pts in limbs:
+            ax.plot(*(pts[:, d] for d in dims), "-o", color="0.25", ms=2.5, lw=1.5)
+        ax.plot(*(outline[:, d] for d in dims), color="0.1", lw=1.5)
+        if planar:
+            ax.axhline(0.0, color="0.6", lw=3)  # the wall the grippers hold
+            ax.set_aspect("equal")
+            ax.set_xlim(-0.35, 0.45)
+            ax.set_ylim(-0.05, 0.6)
+            ax.set_xlabel("x [m]")
+            ax.set_ylabel("y [m]")
+        else:
+            span = 0.22
+            centre = base[upto][-1]
+            ax.set_xlim(centre[0] - span, centre[0] + span)
+            ax.set_ylim(centre[1] - span, centre[1] + span)
+            ax.set_zlim(0.0, 0.2)
+            ax.set_box_aspect((1.0, 1.0, 0.2 / (2 * span)))  # true proportions
+            gx, gy = np.meshgrid(*(np.linspace(c - span, c + span, 2) for c in centre[:2]))
+            ax.plot_surface(gx, gy, np.zeros_like(gx), color="0.85", alpha=0.5)
+            ax.set_xlabel("x [m]")
+            ax.set_ylabel("y [m]")
+            ax.set_zlabel("z [m]")
+            ax.view_init(elev=25, azim=-70)
+        ax.set_title(f"t = {t:.1f} s", fontsize=9)
+    fig.suptitle(f"{run.identity.get('scenario', run.robot)}: swing paths (blue), base path (pink)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run_report(run_dir: Path) -> dict:
+    """Write RUN_DIR/report/*.png; returns the run's summary (summary.json, else computed)."""
+    run_dir = Path(run_dir)
+    summary_path = run_dir / "summary.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.is_file() \
+        else summarize(run_dir / "bag")
+    run = load_run(run_dir / "bag")
+    out = run_dir / "report"
+    out.mkdir(exist_ok=True)
+    holding = run.identity.get("holding_force")
+    history_plot(run, float(holding) if holding else None, out / "reactions.png")
+    snapshots_plot(run, out / "snapshots.png")
+    return summary
+
+
+# --- across runs ---------------------------------------------------------------------------
+
+def _fmt(x, digits=3):
+    return "-" if x is None else (f"{x:.{digits}g}" if isinstance(x, float) else str(x))
+
+
+def quadruped_table(summaries: list[dict], holding_force: float | None) -> str:
+    rows = ["| scenario | method | alpha | outcome | distance [m] | max tension [N] | "
+            "tension / holding | first detachment | min manipulability |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for s in summaries:
+        det = s.get("detachments") or []
+        first = f"{det[0]['limb']} at {det[0]['t']:.2f} s" if det else "none"
+        ratio = s["max_pull_N"] / holding_force if holding_force else None
+        rows.append(f"| {s['scenario']} | {s['method']} | {_fmt(s['alpha'])} | {s['outcome']} | "
+                    f"{s['distance_advanced_m']:.3f} | {s['max_pull_N']:.3f} | {_fmt(ratio)} | "
+                    f"{first} | {_fmt(s['min_manipulability'])} |")
+    return "\n".join(rows)
+
+
+def dual_arm_table(summaries: list[dict]) -> str:
+    base = next((s for s in summaries if case_of(s["scenario"]) == "bl"), None)
+    rows = ["| scenario | max F [N] | mean F [N] | max M [N m] | mean M [N m] | "
+            "max F / BL | mean F / BL | max M / BL | mean M / BL | attitude [deg] |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for s in summaries:
+        rel = [(s[k] / base[k] if base and base[k] else None)
+               for k in ("max_grf_N", "mean_grf_N", "max_grm_Nm", "mean_grm_Nm")]
+        rows.append(f"| {s['scenario']} | {s['max_grf_N']:.3f} | {s['mean_grf_N']:.3f} | "
+                    f"{s['max_grm_Nm']:.3f} | {s['mean_grm_Nm']:.3f} | "
+                    + " | ".join(_fmt(r) for r in rel)
+                    + f" | {s['max_base_attitude_deg']:.1f} |")
+    return "\n".join(rows)
+
+
+def fixed_limb_histories(runs: dict[str, RunData], path: Path) -> None:
+    """Fig. 5: the force and moment the fixed limb's F/T sensor measures, every case."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    for name, run in runs.items():
+        color = CASE_COLORS.get(case_of(name))
+        f, m = run.force["fixed"], run.moment["fixed"]
+        axes[0].plot(f.t - f.t[0] if f.t.size else f.t, np.linalg.norm(f.values, axis=1),
+                     color=color, label=name)
+        axes[1].plot(m.t - m.t[0] if m.t.size else m.t, np.linalg.norm(m.values, axis=1),
+                     color=color, label=name)
+    axes[0].set_ylabel("|force| at the fixed limb [N]")
+    axes[1].set_ylabel("|moment| at the fixed limb [N m]")
+    for ax in axes:
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def relative_bars(summaries: list[dict], path: Path) -> None:
+    """Fig. 6: maximum and mean reactions relative to BL."""
+    base = next((s for s in summaries if case_of(s["scenario"]) == "bl"), None)
+    if base is None:
+        return
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    names = [s["scenario"] for s in summaries]
+    x = np.arange(len(names))
+    for ax, stat in zip(axes, ("max", "mean")):
+        fr = [s[f"{stat}_grf_N"] / base[f"{stat}_grf_N"] if base[f"{stat}_grf_N"] else 0.0
+              for s in summaries]
+        mr = [s[f"{stat}_grm_Nm"] / base[f"{stat}_grm_Nm"] if base[f"{stat}_grm_Nm"] else 0.0
+              for s in summaries]
+        ax.bar(x - 0.2, fr, 0.4, label="force")
+        ax.bar(x + 0.2, mr, 0.4, label="moment")
+        ax.set_xticks(x, [n.replace("dual_arm_", "") for n in names])
+        ax.set_ylabel(f"{stat} reaction relative to BL")
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.grid(alpha=0.3, axis="y")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def compare(run_dirs: list[Path], out: Path) -> Path:
+    """report.md and the cross-run figures for the given run folders."""
+    out.mkdir(parents=True, exist_ok=True)
+    summaries, runs = [], {}
+    for d in run_dirs:
+        s = run_report(d)
+        summaries.append(s)
+        runs[s["scenario"]] = load_run(Path(d) / "bag")
+    quad = [s for s in summaries if s["robot"] == "hubrobo"]
+    dual = [s for s in summaries if s["robot"] == "dual_arm"]
+    lines = ["# RAMP runs", ""]
+    if quad:
+        holding = next((runs[s["scenario"]].identity.get("holding_force") for s in quad), None)
+        lines += ["## Quadruped (HubRobo on the asteroid)", "",
+                  quadruped_table(quad, float(holding) if holding else None), ""]
+    if dual:
+        lines += ["## Dual-arm air-floating robot (fixed limb's F/T sensor)", "",
+                  dual_arm_table(dual), "",
+                  "![Fig. 5](dual_arm_reactions.png)", "", "![Fig. 6](dual_arm_relative.png)",
+                  ""]
+        fixed_limb_histories({s["scenario"]: runs[s["scenario"]] for s in dual},
+                             out / "dual_arm_reactions.png")
+        relative_bars(dual, out / "dual_arm_relative.png")
+    for s in summaries:
+        lines.append(f"- {s['scenario']}: {Path(run_dirs[summaries.index(s)]) / 'report'}")
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def main(args=None) -> int:
+    parser = argparse.ArgumentParser(prog="ramp-report", description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", help="run folders (each with bag/)")
+    parser.add_argument("--out", default="runs/report", help="folder for report.md and figures")
+    argv = sys.argv[1:] if args is None else args
+    opts, _ = parser.parse_known_args(argv)  # ros2 run may append ROS arguments
+    try:
+        path = compare([Path(r) for r in opts.runs], Path(opts.out))
+    except (FileNotFoundError, ValueError, KeyError) as exc:
+        print(f"ramp-report: {exc}", file=sys.stderr)
+        return 2
+    print(path.read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

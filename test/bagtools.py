@@ -1,0 +1,76 @@
+"""Bags with contents a test fixes: a writer helper and synthetic runs."""
+import math
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import UInt8
+
+from ramp_bringup_scripts.bag import BagWriter, TopicInfo
+from ramp_msgs_py.schemas import message_definition
+
+S = 1_000_000_000
+
+
+class Bag:
+    def __init__(self, path, **custom):
+        self.writer = BagWriter(path, custom_data=custom)
+
+    def put(self, topic, t, msg):
+        type_name = f"{type(msg).__module__.split('.')[0]}/msg/{type(msg).__name__}"
+        self.writer.add_topic(TopicInfo(topic, type_name), message_definition(type_name))
+        self.writer.write(topic, int(round(t * S)), serialize_message(msg))
+
+    def close(self):
+        self.writer.close()
+
+
+def wrench(f, m=(0.0, 0.0, 0.0)):
+    w = WrenchStamped()
+    w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = f
+    w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = m
+    return w
+
+
+def odom(position, yaw):
+    o = Odometry()
+    o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = position
+    o.pose.pose.orientation.z, o.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return o
+
+
+def joint_state(robot, q):
+    return JointState(name=list(robot.joint_names),
+                      position=[float(q[i]) for limb in robot.limbs.values() for i in limb.q_idx])
+
+
+def dual_arm_step_run(run_dir, robot, scenario, method, alpha, reaction, yaw_end_deg,
+                      rate=50.0, period=2.0):
+    """A run folder whose bag holds a dual-arm single step: the swing gripper goes 0.15 m
+    along the wall over a 0.07 m arc while the base turns to ``yaw_end_deg``; the fixed limb
+    feels a force of peak ``reaction`` N (and a tenth of it as moment)."""
+    from ramp_planner.kinematics import gripper_tasks, limb_ik_world
+    bag = Bag(run_dir / "bag", scenario=scenario, robot="dual_arm", method=method,
+              alpha=str(alpha))
+    q0 = robot.stance_q()
+    start = gripper_tasks(robot, q0)["swing"]
+    for limb in robot.limbs:
+        bag.put(f"/grippers/{limb}/state", 0.0, UInt8(data=1))
+    bag.put("/grippers/swing/state", 0.01, UInt8(data=0))
+    for k in range(int(period * rate) + 1):
+        t = k / rate
+        s = t / period
+        target = start + np.array([0.15 * s, 0.07 * math.sin(math.pi * s), 0.0])
+        q = limb_ik_world(robot, q0, "swing", target) if s < 1 else None
+        qq = robot.set_joint_positions(q0, "swing", q) if q is not None else q0
+        bag.put("/joint_states", t, joint_state(robot, qq))
+        base = robot.base_placement(q0).translation
+        bag.put("/odom", t, odom(base, math.radians(yaw_end_deg) * s))
+        pulse = reaction * math.sin(math.pi * s) ** 2
+        bag.put("/grippers/fixed/wrench", t, wrench((pulse, -0.5 * pulse, 0.0),
+                                                    (0.0, 0.0, 0.1 * pulse)))
+    bag.put("/grippers/swing/state", period, UInt8(data=1))
+    bag.close()
+    return run_dir
