@@ -3,12 +3,12 @@ share/ramp_bringup_scripts/scenarios/, loaded and checked before anything starts
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 from ramp_msgs_py.naming import LIMBS
+from ramp_msgs_py.share import share_dir
 
 PACKAGE = "ramp_bringup_scripts"
 METHODS = ("bl", "ramp", "ramp_qp")
@@ -28,19 +28,8 @@ class Scenario:
 
 
 def scenario_dir() -> Path:
-    """share/ramp_bringup_scripts/scenarios, by ament_index, the prefix, or the source tree."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        installed = Path(get_package_share_directory(PACKAGE)) / "scenarios"
-        if installed.is_dir():
-            return installed
-    except (ImportError, LookupError, ValueError, OSError):
-        pass
-    for candidate in (Path(sys.prefix) / "share" / PACKAGE / "scenarios",
-                      Path(__file__).resolve().parent.parent / "scenarios"):
-        if candidate.is_dir():
-            return candidate
-    raise FileNotFoundError(f"no share/{PACKAGE}/scenarios directory")
+    """The installed share/ramp_bringup_scripts/scenarios (or the source tree's)."""
+    return share_dir(PACKAGE, "scenarios", Path(__file__).resolve().parent.parent / "scenarios")
 
 
 def scenario_names() -> list[str]:

@@ -1,23 +1,21 @@
 """QoS profiles of the RAMP topics."""
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+
+def _reliable(depth: int, durability=DurabilityPolicy.VOLATILE) -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=durability)
+
+
 # Streams (joint_states, odom, wrenches, clock): reliable on loopback, a short queue so a slow
 # reader sees recent samples rather than a backlog.
-STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                    reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
+STREAM = _reliable(10)
 # Commands (trajectories, gripper commands): reliable; none may be lost.
-COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.VOLATILE)
+COMMAND = _reliable(10)
 # Latched state (gripper state, robot_description): a late joiner gets the last value.
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Events: reliable with a deep queue, since each one matters to the recorder and the runner.
-EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                    reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
+LATCHED = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
+# Events: a deep queue, since each one matters to the recorder and the runner.
+EVENTS = _reliable(100)
 
 
 def qos_to_dict(profile: QoSProfile) -> dict:

@@ -9,13 +9,13 @@ knows which limbs each robot must have.
 from __future__ import annotations
 
 import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 from ramp_msgs_py.naming import LIMBS, gripper_frame, joint_names
+from ramp_msgs_py.share import share_dir
 
 PACKAGE = "ramp_planner"
 
@@ -165,23 +165,8 @@ def check_vector(x, size: int, what: str, names: list[str] | None = None) -> np.
 
 
 def model_dir() -> Path:
-    """Where the URDF/SRDF files are: share/ramp_planner/urdf found by ament_index, else in
-    this interpreter's prefix (a pip install without a sourced ROS environment), else the
-    source tree."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        installed = Path(get_package_share_directory(PACKAGE)) / "urdf"
-        if installed.is_dir():
-            return installed
-    except (ImportError, LookupError, ValueError, OSError, EnvironmentError):
-        pass
-    for candidate in (Path(sys.prefix) / "share" / PACKAGE / "urdf",
-                      Path(__file__).resolve().parent.parent / "urdf"):
-        if candidate.is_dir():
-            return candidate
-    raise FileNotFoundError(
-        f"no robot models: share/{PACKAGE}/urdf is neither on AMENT_PREFIX_PATH "
-        f"({os.environ.get('AMENT_PREFIX_PATH', 'unset')}) nor under {sys.prefix}")
+    """The installed share/ramp_planner/urdf (or the source tree's urdf/)."""
+    return share_dir(PACKAGE, "urdf", Path(__file__).resolve().parent.parent / "urdf")
 
 
 def load_robot(name: str, urdf_path: str | os.PathLike | None = None,
