@@ -1,0 +1,131 @@
+"""Compliant point contacts at the grippers and the gripper state machine.
+
+A grasping gripper is held by a 3-D spring-damper about the point where it grasped (the
+lab's ClimbLab contact model): the surface applies on the robot
+
+    F = -k (p - p0) - d pdot        (world frame, at the gripper point p)
+
+The damper uses the gripper velocity over the last physics step, pdot = (p_k - p_{k-1}) / dt:
+with the symplectic Euler integrator of ``dynamics`` that is the gripper velocity at the
+current joint velocities to O(dt), consistent with the discrete motion, and it spares one
+Pinocchio call per gripper and step.
+
+Sign of the detachment test. ``n`` is the surface normal, pointing out of the surface. When
+the robot pulls a gripper away from the surface, the surface must pull the robot back
+toward itself to hold it: the force on the robot then has a component along -n. That
+tensile ("pull") force is ``max(0, -F . n)``; when it exceeds the holding force, the gripper
+lets go (DETACHED) and floats freely from that step on. A push (F . n > 0) never detaches.
+
+A bolted limb (the dual-arm ``fixed`` limb on its F/T sensor) never detaches and also
+resists rotation (a torsional spring-damper about the bolt), so that it can carry a moment.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from ramp_msgs_py.enums import GripperState
+
+
+class ContactSet:
+    """The grippers of one robot, vectorised over limbs (row i is limb ``limbs[i]``).
+
+    Hot path: ``forces(P, Pprev)`` fills ``self.force`` for the positions P (n x 3) of this
+    step and Pprev of the last one, and returns the index of a limb that must detach (or -1).
+    State changes (grasp, release, detach) go through methods that keep the precomputed
+    per-limb coefficients consistent.
+    """
+
+    def __init__(self, limbs, bolted, normal, stiffness: float, damping: float,
+                 holding_force: float, grasp_tolerance: float, dt: float,
+                 torsional_stiffness: float = 0.0, torsional_damping: float = 0.0):
+        self.limbs = tuple(limbs)
+        n = len(self.limbs)
+        self.bolted = np.array([lb in bolted for lb in self.limbs], dtype=bool)
+        self.normal = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+        self.k, self.d, self.dt = float(stiffness), float(damping), float(dt)
+        self.holding_force = float(holding_force)
+        self.grasp_tolerance = float(grasp_tolerance)
+        self.k_rot, self.d_rot = float(torsional_stiffness), float(torsional_damping)
+        self.state = np.full(n, int(GripperState.OPEN))
+        self.anchor = np.zeros((n, 3))
+        self.anchor_rotation = np.tile(np.eye(3), (n, 1, 1))
+        self.force = np.zeros((n, 3))
+        self.moment = np.zeros((n, 3))  # about the gripper point (torsion of a bolt only)
+        self.pull = np.zeros(n)
+        # Per-limb coefficients, zero where not grasping: F = kA + c Pprev - (k + c) P.
+        self._kc = np.zeros((n, 3))
+        self._c = np.zeros((n, 3))
+        self._ka = np.zeros((n, 3))
+        self._hold = [np.inf] * n  # detachment threshold; inf = cannot detach
+        self._tmp = np.zeros((n, 3))
+        self._pull_dir = -self.normal
+
+    # --- state machine --------------------------------------------------------------------
+    def index(self, limb: str) -> int:
+        if limb not in self.limbs:
+            raise ValueError(f"no limb {limb!r}; limbs: {', '.join(self.limbs)}")
+        return self.limbs.index(limb)
+
+    def height(self, p: np.ndarray) -> float:
+        """Signed distance of a point from the surface plane (through the world origin)."""
+        return float(np.dot(p, self.normal))
+
+    def grasp(self, i: int, p: np.ndarray, rotation: np.ndarray | None = None) -> bool:
+        """Close gripper i at point p if it is within the grasp tolerance of the surface.
+
+        Returns False (state unchanged) when it is too far. Grasping an already grasping
+        gripper keeps its anchor. A bolted limb grasps wherever it is.
+        """
+        if self.state[i] == GripperState.GRASPING:
+            return True
+        if not self.bolted[i] and abs(self.height(p)) > self.grasp_tolerance:
+            return False
+        self.anchor[i] = p
+        if rotation is not None:
+            self.anchor_rotation[i] = rotation
+        self._set(i, GripperState.GRASPING)
+        return True
+
+    def release(self, i: int) -> None:
+        self._set(i, GripperState.OPEN)
+
+    def detach(self, i: int) -> None:
+        self._set(i, GripperState.DETACHED)
+
+    def _set(self, i: int, state: GripperState) -> None:
+        self.state[i] = int(state)
+        on = state == GripperState.GRASPING
+        c = self.d / self.dt
+        self._kc[i] = (self.k + c) if on else 0.0
+        self._c[i] = c if on else 0.0
+        self._ka[i] = self.k * self.anchor[i] if on else 0.0
+        self._hold[i] = self.holding_force if on and not self.bolted[i] else np.inf
+        if not on:
+            self.force[i] = 0.0
+            self.moment[i] = 0.0
+            self.pull[i] = 0.0
+
+    @property
+    def grasping(self) -> np.ndarray:
+        return self.state == GripperState.GRASPING
+
+    # --- forces ---------------------------------------------------------------------------
+    def forces(self, P: np.ndarray, Pprev: np.ndarray) -> int:
+        """Spring-damper forces of this step into ``self.force``; the first limb whose pull
+        exceeds the holding force (it has not been detached yet: the caller decides), or -1."""
+        F = self.force
+        np.multiply(P, self._kc, out=F)
+        np.multiply(Pprev, self._c, out=self._tmp)
+        np.subtract(self._tmp, F, out=F)
+        np.add(F, self._ka, out=F)
+        np.dot(F, self._pull_dir, out=self.pull)
+        for i, (pull, hold) in enumerate(zip(self.pull.tolist(), self._hold)):
+            if pull > hold:
+                return i
+        return -1
+
+    def torsion(self, i: int, rotation: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        """Moment of a bolted limb's torsional spring-damper (world axes), into moment[i]."""
+        err = self.anchor_rotation[i] @ pin.log3(self.anchor_rotation[i].T @ rotation)
+        self.moment[i] = -self.k_rot * err - self.d_rot * np.asarray(omega)
+        return self.moment[i]

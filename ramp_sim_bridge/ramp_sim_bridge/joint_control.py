@@ -1,0 +1,206 @@
+"""Joint control: a trajectory follower as ros2_control's joint_trajectory_controller (JTC)
+runs it, and the low-level loops that realise its setpoints (PD torque, velocity servo).
+
+Follower semantics (JTC's):
+- a trajectory starts at its absolute ``start`` time (header.stamp; 0 means "now");
+- before its first point the setpoint moves from the state at acceptance to that point;
+- between points: cubic Hermite on positions and velocities when velocities are given (JTC's
+  cubic spline), else linear interpolation of positions;
+- a newer trajectory replaces the older one at once; after the last point the follower holds
+  its positions with zero velocity; before any trajectory it holds the initial positions.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class TrajectoryError(ValueError):
+    """A trajectory that the follower rejects (the robot keeps holding)."""
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A validated trajectory in the robot's joint order: times (N,) from its start,
+    positions (N, n), velocities (N, n) or None, absolute start time."""
+
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray | None
+    start: float
+
+
+def make_trajectory(robot_joints, names, times, positions, velocities=None,
+                    start: float = 0.0) -> Trajectory:
+    """Check a JointTrajectory's content and reorder it to ``robot_joints``.
+
+    Rejects (TrajectoryError, saying what is wrong): unknown, duplicate or missing joints, no
+    points, times that are not finite or do not strictly increase from >= 0, positions or
+    velocities of the wrong size or not finite, a non-finite start.
+    """
+    robot_joints = list(robot_joints)
+    names = list(names)
+    unknown = [n for n in names if n not in robot_joints]
+    if unknown:
+        raise TrajectoryError(f"unknown joints: {', '.join(unknown)}")
+    if len(set(names)) != len(names):
+        raise TrajectoryError("duplicate joint names")
+    missing = [n for n in robot_joints if n not in names]
+    if missing:
+        raise TrajectoryError(f"missing joints: {', '.join(missing)}")
+    times = np.asarray(times, dtype=float).reshape(-1)
+    if times.size == 0:
+        raise TrajectoryError("no points")
+    if not np.all(np.isfinite(times)) or times[0] < 0.0 or np.any(np.diff(times) <= 0.0):
+        raise TrajectoryError(f"time_from_start must be finite, >= 0 and strictly increasing "
+                              f"(got {np.round(times, 6).tolist()})")
+    if not np.isfinite(start):
+        raise TrajectoryError("start time is not finite")
+    order = [names.index(j) for j in robot_joints]
+    pos = _points(positions, times.size, len(names), "positions")[:, order]
+    vel = None
+    if velocities is not None and len(velocities) and any(len(v) for v in velocities):
+        vel = _points(velocities, times.size, len(names), "velocities")[:, order]
+    return Trajectory(times, pos, vel, float(start))
+
+
+def _points(values, n_points: int, n_joints: int, what: str) -> np.ndarray:
+    try:
+        arr = np.array([np.asarray(p, dtype=float).reshape(-1) for p in values])
+    except ValueError as exc:
+        raise TrajectoryError(f"{what}: ragged points") from exc
+    if arr.shape != (n_points, n_joints):
+        raise TrajectoryError(f"{what}: expected {n_points} points of {n_joints} values, "
+                              f"got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise TrajectoryError(f"{what} are not finite")
+    return arr
+
+
+class TrajectoryFollower:
+    """Setpoints (q_des, v_des) over time, from the latest accepted trajectory.
+
+    Segments hold Horner coefficients so that ``sample`` costs a few vector operations.
+    """
+
+    def __init__(self, q_hold: np.ndarray):
+        n = len(q_hold)
+        self._qv = np.zeros((2, n))  # q_des and v_des are views of its rows
+        self.q_des, self.v_des = self._qv[0], self._qv[1]
+        self.q_des[:] = q_hold
+        self._t0 = np.array([-np.inf])  # segment start times (absolute), per segment
+        self._coef = np.zeros((1, 4, n))
+        self._coef[0, 0] = q_hold
+        self._seg = 0
+        self._end = -np.inf  # absolute time of the last point
+        self._last = self.q_des.copy()
+        self._start = -np.inf
+        self.active = False
+
+    def accept(self, traj: Trajectory, now: float, q_now: np.ndarray, v_now: np.ndarray) -> None:
+        """Replace the current trajectory by ``traj`` (start 0 -> now)."""
+        start = now if traj.start == 0.0 else traj.start
+        # JTC: before the first point, go from the current state to it.
+        times = np.concatenate([[0.0], traj.times]) if traj.times[0] > 0.0 else traj.times
+        pos = traj.positions
+        vel = traj.velocities
+        if traj.times[0] > 0.0:
+            pos = np.vstack([q_now, pos])
+            if vel is not None:
+                vel = np.vstack([v_now, vel])
+        n = pos.shape[1]
+        k = len(times) - 1
+        coef = np.zeros((max(k, 1), 4, n))
+        if k == 0:  # a single point at t = 0: jump to it (JTC does the same)
+            coef[0, 0] = pos[0]
+        for s in range(k):
+            h = times[s + 1] - times[s]
+            p0, p1 = pos[s], pos[s + 1]
+            if vel is None:
+                coef[s, 0], coef[s, 1] = p0, (p1 - p0) / h
+            else:
+                v0, v1 = vel[s], vel[s + 1]
+                coef[s, 0], coef[s, 1] = p0, v0
+                coef[s, 2] = (3.0 * (p1 - p0) / h - 2.0 * v0 - v1) / h
+                coef[s, 3] = (2.0 * (p0 - p1) / h + v0 + v1) / (h * h)
+        self._coef = coef
+        self._t0 = start + times[:-1] if k else np.array([start])
+        self._end = start + times[-1]
+        self._last = pos[-1].copy()
+        self._start = start
+        self._seg = 0
+        self.active = True
+        # until the start time: hold where we are
+        self.q_des[:] = q_now
+        self.v_des[:] = 0.0
+
+    def sample(self, t: float) -> None:
+        """Update q_des, v_des for time t (monotone calls are the fast path)."""
+        if not self.active:
+            return
+        if t < self._start:
+            return
+        if t >= self._end:
+            self.q_des[:] = self._last
+            self.v_des[:] = 0.0
+            self.active = False
+            return
+        t0 = self._t0
+        s = self._seg
+        if t < t0[s]:
+            s = 0
+        while s + 1 < len(t0) and t >= t0[s + 1]:
+            s += 1
+        self._seg = s
+        x = t - t0[s]
+        # rows (q_des, v_des) = basis^T @ coefficients, one matrix product
+        xx = x * x
+        basis = np.array(((1.0, x, xx, xx * x), (0.0, 1.0, 2.0 * x, 3.0 * xx)))
+        np.matmul(basis, self._coef[s], out=self._qv)
+
+
+class PDTorque:
+    """tau = clip(kp (q_des - q) + kd (v_des - v), -limit, limit), per joint."""
+
+    def __init__(self, kp, kd, limit):
+        self.kp, self.kd = np.asarray(kp, float), np.asarray(kd, float)
+        self.limit = np.asarray(limit, float)
+        self._neg_limit = -self.limit
+        self.tau = np.zeros(len(self.limit))
+        self._tmp = np.zeros(len(self.limit))
+
+    def __call__(self, q_des, v_des, q, v) -> np.ndarray:
+        tau, tmp = self.tau, self._tmp
+        np.subtract(q_des, q, out=tau)
+        np.multiply(tau, self.kp, out=tau)
+        np.subtract(v_des, v, out=tmp)
+        np.multiply(tmp, self.kd, out=tmp)
+        np.add(tau, tmp, out=tau)
+        np.minimum(tau, self.limit, out=tau)
+        np.maximum(tau, self._neg_limit, out=tau)
+        return tau
+
+
+class VelocityServo:
+    """Velocity control as on the dual-arm robot: a commanded joint velocity
+    v_cmd = clip(v_des + kp (q_des - q), +-velocity_limit), realised by a stiff servo torque
+    tau = clip(kv (v_cmd - v), +-effort_limit). The servo acts through the dynamics (the base
+    still reacts); its damping kv is treated implicitly by the integrator (see dynamics)
+    on joints that are not saturated (``damping`` gives the diagonal per step).
+    """
+
+    def __init__(self, kp, kv, velocity_limit, effort_limit):
+        self.kp, self.kv = np.asarray(kp, float), np.asarray(kv, float)
+        self.vlim = np.asarray(velocity_limit, float)
+        self.limit = np.asarray(effort_limit, float)
+        n = len(self.limit)
+        self.tau = np.zeros(n)
+        self.damping = np.zeros(n)
+
+    def __call__(self, q_des, v_des, q, v) -> np.ndarray:
+        v_cmd = np.clip(v_des + self.kp * (q_des - q), -self.vlim, self.vlim)
+        raw = self.kv * (v_cmd - v)
+        self.tau[:] = np.clip(raw, -self.limit, self.limit)
+        self.damping[:] = np.where(np.abs(raw) < self.limit, self.kv, 0.0)
+        return self.tau

@@ -1,0 +1,259 @@
+"""The simulator core (ROS-free): dynamics + gripper contacts + joint control, stepped at a
+fixed physics rate, with a list of events (grasped, released, grasp_failed, detached, error).
+
+Time is simulation time in seconds from 0. ``step(n)`` advances n physics steps; commands
+(trajectories, grasp / release) take effect at the next step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+from ramp_msgs_py.enums import GripperState
+from ramp_planner.robots import Robot
+
+from .contact import ContactSet
+from .dynamics import FloatingDynamics
+from .joint_control import PDTorque, TrajectoryError, TrajectoryFollower, VelocityServo, \
+    make_trajectory
+
+G0 = 9.80665  # m/s^2, one standard gravity
+
+# Limbs bolted to the world (never detach; carry moments): the dual-arm's F/T-sensor plate.
+BOLTED = {"dual_arm": ("fixed",)}
+# Joint control of each robot (the paper: PD torque for HubRobo, velocity control for the
+# dual-arm's servos).
+CONTROL = {"hubrobo": "pd_torque", "dual_arm": "velocity"}
+
+
+@dataclass
+class SimParams:
+    """Physics and control parameters; ``validate`` names any bad value."""
+
+    contact_stiffness: float = 4000.0     # N/m (the paper)
+    contact_damping: float = 1.0          # N s/m (the paper)
+    holding_force: float = 0.9            # N (the paper, HubRobo on the asteroid)
+    gravity: float = 1e-6 * G0            # m/s^2 along world -z (1e-6 G)
+    physics_rate: float = 1000.0          # Hz
+    grasp_tolerance: float = 0.005        # m from the surface for a grasp to succeed
+    kp: float = 3.0                       # PD torque: N m/rad; velocity control: 1/s
+    kd: float = 0.05                      # PD torque: N m s/rad; velocity servo gain kv
+    torsional_stiffness: float = 50.0     # N m/rad, bolted limb only
+    torsional_damping: float = 0.5        # N m s/rad, bolted limb only
+    initial_grasp: bool = True            # start with every gripper grasping at the stance
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def for_robot(cls, robot: str, **overrides) -> "SimParams":
+        """Defaults per robot: the dual-arm's servo gains and no gravity in its plane."""
+        base = {}
+        if robot == "dual_arm":
+            base = dict(kp=5.0, kd=5.0, gravity=0.0)
+        base.update(overrides)
+        return cls(**base)
+
+    def validate(self) -> "SimParams":
+        checks = {
+            "contact_stiffness": self.contact_stiffness > 0.0,
+            "contact_damping": self.contact_damping >= 0.0,
+            "holding_force": self.holding_force > 0.0,
+            "gravity": self.gravity >= 0.0,
+            "physics_rate": self.physics_rate >= 100.0,
+            "grasp_tolerance": self.grasp_tolerance > 0.0,
+            "kp": self.kp >= 0.0,
+            "kd": self.kd >= 0.0,
+            "torsional_stiffness": self.torsional_stiffness >= 0.0,
+            "torsional_damping": self.torsional_damping >= 0.0,
+        }
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"parameter {f.name} = {value} is not finite")
+        bad = [f"{name} = {getattr(self, name)}" for name, ok in checks.items() if not ok]
+        if bad:
+            raise ValueError("invalid simulator parameters: " + "; ".join(bad) +
+                             " (stiffness, holding force, tolerance > 0; rate >= 100 Hz; "
+                             "damping, gravity, gains >= 0)")
+        return self
+
+
+class Simulator:
+    """One emulated robot. Public state: ``t``, ``q``, ``v`` (Pinocchio layout), gripper
+    ``states``, ``forces`` / ``moments`` (what the surface applies on the robot at each
+    gripper, world frame), ``tau`` (joint efforts), and ``events`` (dicts, oldest first)."""
+
+    def __init__(self, robot: Robot, params: SimParams | None = None,
+                 q0: np.ndarray | None = None):
+        self.robot = robot
+        self.params = (params or SimParams.for_robot(robot.name)).validate()
+        p = self.params
+        self.dt = 1.0 / p.physics_rate
+        self.t = 0.0
+        self.steps = 0
+        self.dyn = FloatingDynamics(robot, robot.stance_q() if q0 is None else q0, p.gravity)
+        self.limbs = robot.limb_names
+        self.contacts = ContactSet(self.limbs, BOLTED.get(robot.name, ()), robot.surface_normal,
+                                   p.contact_stiffness, p.contact_damping, p.holding_force,
+                                   p.grasp_tolerance, self.dt, p.torsional_stiffness,
+                                   p.torsional_damping)
+        self.joint_names = robot.joint_names
+        # Internally joints are in the model's order (one block after the base); the public
+        # accessors return them in robot.joint_names order.
+        model = robot.model
+        n = len(self.joint_names)
+        self._qs = slice(model.nq - n, model.nq)
+        self._vs = slice(model.nv - n, model.nv)
+        self._model_joints = tuple(model.names[j] for j in range(2, model.njoints))
+        idx = [model.joints[model.getJointId(j)].idx_v for j in self._model_joints]
+        if idx != list(range(model.nv - n, model.nv)):
+            raise ValueError(f"{robot.name}: joints are not one block after the base")
+        self._perm = np.array([self._model_joints.index(j) for j in self.joint_names])
+        effort = model.effortLimit[self._vs].copy()
+        speed = model.velocityLimit[self._vs].copy()
+        self.control = CONTROL[robot.name]
+        if self.control == "pd_torque":
+            self.controller = PDTorque(np.full(n, p.kp), np.full(n, p.kd), effort)
+        else:
+            self.controller = VelocityServo(np.full(n, p.kp), np.full(n, p.kd), speed, effort)
+            self.dyn.implicit_damping = np.zeros(robot.model.nv)
+        self.follower = TrajectoryFollower(self.dyn.q[self._qs])
+        self.tau_full = np.zeros(robot.model.nv)
+        self.controller.tau = self.tau_full[self._vs]  # the controller writes in place
+        self.events: list[dict] = []
+        self._bolted_idx = [i for i in range(len(self.limbs)) if self.contacts.bolted[i]]
+        self.dyn.update_kinematics()
+        self._p_prev = self.dyn.P.copy()
+        if p.initial_grasp:
+            for limb in self.limbs:
+                self.command_gripper(limb, True)
+
+    # --- commands -------------------------------------------------------------------------
+    def set_trajectory(self, names, times, positions, velocities=None,
+                       start: float = 0.0) -> bool:
+        """Accept a trajectory (start 0 = now), or reject it with an ``error`` event and
+        keep holding. Returns whether it was accepted."""
+        try:
+            traj = make_trajectory(self._model_joints, names, times, positions, velocities, start)
+        except TrajectoryError as exc:
+            self._event("error", what="trajectory rejected", reason=str(exc))
+            return False
+        self.follower.accept(traj, self.t, self.dyn.q[self._qs].copy(),
+                             self.dyn.v[self._vs].copy())
+        return True
+
+    def command_gripper(self, limb: str, grasp: bool) -> bool:
+        """Grasp (succeeds only at the surface, else a ``grasp_failed`` event) or release."""
+        c = self.contacts
+        i = c.index(limb)
+        if not grasp:
+            if c.bolted[i]:
+                self._event("error", what="release refused", limb=limb,
+                            reason="the limb is bolted")
+                return False
+            if c.state[i] != GripperState.OPEN:
+                c.release(i)
+                self._event("released", limb=limb)
+            return True
+        if c.state[i] == GripperState.GRASPING:
+            return True
+        self.dyn.update_kinematics()
+        p = self.dyn.P[i].copy()
+        if c.grasp(i, p, self.dyn.R[i].copy()):
+            self._p_prev[i] = p
+            self._event("grasped", limb=limb, point=p.round(6).tolist())
+            return True
+        self._event("grasp_failed", limb=limb, height_m=round(c.height(p), 6),
+                    tolerance_m=c.grasp_tolerance)
+        return False
+
+    # --- stepping -------------------------------------------------------------------------
+    def step(self, n: int = 1) -> None:
+        """Advance n physics steps."""
+        dyn, c, follower, ctrl = self.dyn, self.contacts, self.follower, self.controller
+        dt, qs, vs, tau_full = self.dt, self._qs, self._vs, self.tau_full
+        p_prev = self._p_prev
+        bolted = self._bolted_idx
+        v_joints = dyn.v[vs]  # a view: dyn.v is updated in place
+        for _ in range(n):
+            dyn.update_kinematics()
+            P = dyn.P
+            i = c.forces(P, p_prev)
+            while i >= 0:  # the grip fails this step: no force from it any more
+                pull = float(c.pull[i])
+                c.detach(i)
+                self._event("detached", limb=self.limbs[i], pull_N=round(pull, 6))
+                i = c.forces(P, p_prev)
+            if bolted:
+                omega = dyn.gripper_velocities()[:, 3:]
+                for b in bolted:
+                    if c.state[b] == GripperState.GRASPING:
+                        c.torsion(b, dyn.R[b], omega[b])
+                dyn.set_gripper_wrenches(c.force, c.moment)
+            else:
+                dyn.set_gripper_wrenches(c.force)
+            p_prev[:] = P
+            follower.sample(self.t)
+            ctrl(follower.q_des, follower.v_des, dyn.q[qs], v_joints)
+            if dyn.implicit_damping is not None:
+                dyn.implicit_damping[vs] = ctrl.damping
+            dyn.step(tau_full, dt)
+            self.steps += 1
+            self.t = self.steps * dt
+
+    # --- observables ----------------------------------------------------------------------
+    @property
+    def q(self) -> np.ndarray:
+        return self.dyn.q
+
+    @property
+    def v(self) -> np.ndarray:
+        return self.dyn.v
+
+    @property
+    def forces(self) -> np.ndarray:
+        return self.contacts.force
+
+    @property
+    def moments(self) -> np.ndarray:
+        return self.contacts.moment
+
+    @property
+    def states(self) -> dict[str, GripperState]:
+        return {limb: GripperState(int(s)) for limb, s in zip(self.limbs, self.contacts.state)}
+
+    def joint_positions(self) -> np.ndarray:
+        return self.dyn.q[self._qs][self._perm]
+
+    def joint_velocities(self) -> np.ndarray:
+        return self.dyn.v[self._vs][self._perm]
+
+    def joint_efforts(self) -> np.ndarray:
+        return self.tau_full[self._vs][self._perm]
+
+    def base_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Base position and orientation quaternion (x, y, z, w), world frame."""
+        import pinocchio as pin
+        m = self.robot.base_placement(self.dyn.q)
+        return m.translation.copy(), pin.Quaternion(m.rotation).coeffs().copy()
+
+    def base_twist(self) -> tuple[np.ndarray, np.ndarray]:
+        """Base linear and angular velocity in the base frame (as in nav_msgs/Odometry)."""
+        v = np.zeros(6)
+        v[self.robot.rows] = self.dyn.v[:self.robot.nb]
+        return v[:3], v[3:]
+
+    def energy(self) -> float:
+        """Kinetic + gravity potential + the grasping contacts' spring energy (J)."""
+        c = self.contacts
+        self.dyn.update_kinematics()
+        stretch = (self.dyn.P - c.anchor)[c.grasping]
+        spring = 0.5 * c.k * float(np.sum(stretch ** 2))
+        return self.dyn.kinetic_energy() + self.dyn.potential_energy() + spring
+
+    def pop_events(self) -> list[dict]:
+        out, self.events = self.events, []
+        return out
+
+    def _event(self, kind: str, **info) -> None:
+        self.events.append({"t": round(self.t, 6), "kind": kind, **info})

@@ -1,0 +1,284 @@
+"""The simulator core against independent identities: the spring-damper law computed by hand
+from forward kinematics, Newton-Euler for the whole robot, the detachment threshold,
+momentum conservation without contact, the plane of the planar robot, energy under damping,
+and the trajectory follower's interpolation."""
+import numpy as np
+import pinocchio as pin
+import pytest
+from ramp_msgs_py.enums import GripperState
+from ramp_sim_bridge.contact import ContactSet
+from ramp_sim_bridge.joint_control import (TrajectoryError, TrajectoryFollower,
+                                           make_trajectory)
+from ramp_sim_bridge.simulator import SimParams, Simulator
+
+
+def gripper_points(robot, q):
+    data = robot.new_data()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return np.array([data.oMf[lb.frame_id].translation for lb in robot.limbs.values()])
+
+
+def kicked(sim, seed=0, scale=0.02):
+    rng = np.random.default_rng(seed)
+    sim.dyn.v[:] = scale * rng.standard_normal(sim.dyn.v.size)
+
+
+def test_contact_force_follows_the_spring_damper_law(hubrobo):
+    p = SimParams(kp=0.0, kd=0.0, gravity=0.0)
+    sim = Simulator(hubrobo, p)
+    anchors = gripper_points(hubrobo, sim.q)
+    kicked(sim)
+    prev = anchors.copy()
+    seen = 0.0
+    for k in range(200):
+        q_before = sim.q.copy()
+        v_before = sim.v.copy()
+        sim.step()
+        pts = gripper_points(hubrobo, q_before)
+        expected = -p.contact_stiffness * (pts - anchors) - p.contact_damping * (pts - prev) / sim.dt
+        np.testing.assert_allclose(sim.forces, expected, atol=1e-9)
+        # the damper's velocity is the gripper velocity to O(dt) (from the second step: the
+        # kick set v without a motion behind it)
+        data = hubrobo.new_data()
+        pin.forwardKinematics(hubrobo.model, data, q_before, v_before)
+        vel = np.array([pin.getFrameVelocity(hubrobo.model, data, lb.frame_id,
+                                             pin.LOCAL_WORLD_ALIGNED).linear
+                        for lb in hubrobo.limbs.values()])
+        if k:
+            np.testing.assert_allclose((pts - prev) / sim.dt, vel, atol=1e-3)
+        prev = pts
+        seen = max(seen, np.abs(sim.forces).max())
+    assert seen > 0.05  # the kick really loads the springs
+
+
+def test_contact_forces_are_applied_to_the_robot(hubrobo):
+    """Newton-Euler for the whole robot: the centroidal momentum changes at the rate of the
+    external forces (gravity plus the gripper forces at their points)."""
+    p = SimParams(kp=0.5, kd=0.01, gravity=9.81)  # a strong gravity, so that it counts too
+    sim = Simulator(hubrobo, p)
+    kicked(sim, seed=1)
+    model, data = sim.dyn.model, sim.dyn.data
+    mass = pin.computeTotalMass(model)
+    for _ in range(50):
+        q, v = sim.q.copy(), sim.v.copy()
+        sim.step()
+        a = (sim.v - v) / sim.dt
+        dh = pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a).vector
+        com = data.com[0]
+        pts = gripper_points(hubrobo, q)
+        f = sim.forces
+        np.testing.assert_allclose(dh[:3], f.sum(0) + mass * np.array([0, 0, -9.81]), atol=1e-8)
+        np.testing.assert_allclose(dh[3:], np.cross(pts - com, f).sum(0), atol=1e-8)
+
+
+def test_detachment_happens_at_the_holding_force_and_not_before():
+    n = np.array([0.0, 0.0, 1.0])
+    c = ContactSet(["a"], (), n, stiffness=4000.0, damping=1.0, holding_force=0.9,
+                   grasp_tolerance=0.005, dt=1e-3)
+    assert c.grasp(0, np.zeros(3))
+    at_rest = np.zeros((1, 3))
+    for lift, detaches in ((0.9 / 4000 * 0.999, False), (0.9 / 4000 * 1.001, True)):
+        p = np.array([[0.0, 0.0, lift]])
+        assert c.forces(p, p) == (0 if detaches else -1)
+        assert c.pull[0] == pytest.approx(4000 * lift)
+    # pushing into the surface never detaches, however hard
+    p = np.array([[0.0, 0.0, -0.05]])
+    assert c.forces(p, p) == -1 and c.force[0, 2] == pytest.approx(200.0)
+    # a sideways stretch is not a pull
+    p = np.array([[0.01, 0.0, 0.0]])
+    assert c.forces(p, p) == -1
+    # the damper counts: moving away fast pulls too
+    assert c.forces(at_rest + [0, 0, 1e-4], at_rest - [0, 0, 1e-3]) == 0
+
+
+def test_a_lifted_leg_detaches_when_its_pull_exceeds_the_holding_force(hubrobo):
+    sim = Simulator(hubrobo, SimParams(gravity=0.0))
+    q0 = sim.joint_positions()
+    target = q0.copy()
+    target[1] += 0.3  # lf femur up: the grasped lf gripper is pulled off the surface
+    assert sim.set_trajectory(hubrobo.joint_names, [1.0], [target], [np.zeros(12)])
+    pulls = []
+    while sim.states["lf"] == GripperState.GRASPING and sim.t < 1.5:
+        pulls.append(sim.contacts.pull[0])
+        sim.step()
+    detached = [e for e in sim.events if e["kind"] == "detached"]
+    assert [e["limb"] for e in detached] == ["lf"]
+    assert max(pulls) <= 0.9 < detached[0]["pull_N"]
+    assert np.all(sim.forces[0] == 0.0)
+    sim.step(200)  # it then moves freely with the leg
+    assert gripper_points(hubrobo, sim.q)[0, 2] > 0.01
+
+
+def test_momentum_stays_constant_without_contact_while_joints_move(hubrobo):
+    sim = Simulator(hubrobo, SimParams(gravity=0.0, initial_grasp=False))
+    q0 = sim.joint_positions()
+    swing = q0 + np.tile([0.4, 0.3, -0.3], 4)
+    assert sim.set_trajectory(hubrobo.joint_names, [0.5, 1.0], [swing, q0],
+                              [np.full(12, 0.5), np.zeros(12)])
+    limb_momentum = 0.0
+    for _ in range(100):
+        sim.step(10)
+        L = sim.dyn.momentum()
+        joint_only = sim.v.copy()
+        joint_only[:6] = 0.0
+        limb_momentum = max(limb_momentum, np.abs(pin.computeCentroidalMomentum(
+            sim.dyn.model, sim.dyn.data, sim.q, joint_only).vector).max())
+        assert np.abs(L).max() < 1e-3 * limb_momentum + 1e-12
+    assert limb_momentum > 0.01  # the joints really moved
+    assert np.abs(sim.joint_positions() - q0).max() < 0.05  # and came back
+
+
+def test_the_planar_robot_stays_in_its_plane(dual_arm):
+    sim = Simulator(dual_arm)
+    sim.command_gripper("swing", False)
+    q0 = sim.joint_positions()
+    up = q0.copy()
+    up[3:] += [0.3, -0.4, 0.2]
+    assert sim.set_trajectory(dual_arm.joint_names, [1.0, 2.0], [up, q0],
+                              [np.full(6, 0.0), np.zeros(6)])
+    data = dual_arm.new_data()
+    for _ in range(20):
+        sim.step(100)
+        pin.forwardKinematics(dual_arm.model, data, sim.q)
+        for j in range(1, dual_arm.model.njoints):
+            assert abs(data.oMi[j].translation[2]) < 1e-12
+            np.testing.assert_allclose(data.oMi[j].rotation[:, 2], [0, 0, 1], atol=1e-12)
+        assert np.all(sim.forces[:, 2] == 0.0) and np.all(sim.moments[:, :2] == 0.0)
+    fixed = sim.forces[0]
+    assert np.linalg.norm(fixed) > 0.0  # the bolted limb carries the reaction
+    assert sim.states["fixed"] == GripperState.GRASPING
+
+
+def test_energy_stays_bounded_under_damping(hubrobo):
+    sim = Simulator(hubrobo, SimParams(kp=0.0, kd=0.0, gravity=0.0))
+    kicked(sim, seed=2, scale=0.05)
+    e0 = sim.energy()
+    energies = []
+    for _ in range(300):
+        sim.step(10)
+        energies.append(sim.energy())
+    assert max(energies) <= 1.01 * e0
+    assert energies[-1] < 0.8 * e0  # the contact dampers (1 N s/m) dissipate it slowly
+
+
+def test_the_velocity_servo_is_stable_and_holds(dual_arm):
+    sim = Simulator(dual_arm)
+    kicked(sim, seed=3, scale=0.1)
+    q0 = sim.joint_positions()
+    e0 = sim.dyn.kinetic_energy()
+    kinetic = []
+    for _ in range(30):
+        sim.step(100)
+        kinetic.append(sim.dyn.kinetic_energy())
+    assert max(kinetic) <= e0 and kinetic[-1] < 1e-2 * e0
+    assert np.abs(sim.joint_positions() - q0).max() < 0.05
+
+
+def test_pd_torques_respect_the_effort_limits(hubrobo):
+    sim = Simulator(hubrobo, SimParams(kp=100.0))
+    q0 = sim.joint_positions()
+    assert sim.set_trajectory(hubrobo.joint_names, [0.1], [q0 + 0.5], None)
+    limit = np.concatenate([lb.effort_limit for lb in hubrobo.limbs.values()])
+    worst = 0.0
+    for _ in range(50):
+        sim.step()
+        worst = max(worst, np.max(np.abs(sim.joint_efforts()) / limit))
+    assert worst == pytest.approx(1.0)
+
+
+def test_a_released_leg_follows_its_trajectory_and_holds_at_the_end(hubrobo):
+    sim = Simulator(hubrobo, SimParams(kp=3.0, kd=0.05))
+    sim.command_gripper("lf", False)
+    q0 = sim.joint_positions()
+    goal = q0.copy()
+    goal[:3] += [0.2, 0.3, 0.2]
+    assert sim.set_trajectory(hubrobo.joint_names, [1.0, 2.0], [(q0 + goal) / 2, goal],
+                              [(goal - q0) / 2, np.zeros(12)])
+    sim.step(1000)
+    assert np.abs(sim.joint_positions()[:3] - (q0 + goal)[:3] / 2).max() < 0.03
+    sim.step(2000)
+    assert np.abs(sim.joint_positions()[:3] - goal[:3]).max() < 0.01
+    assert set(sim.states.values()) == {GripperState.GRASPING, GripperState.OPEN}
+
+
+@pytest.mark.parametrize("names,times,positions,reason", [
+    (["nope"] + [f"lf_joint{k}" for k in (2, 3)], [1.0], [[0, 0, 0]], "unknown joints: nope"),
+    (None, [1.0, 1.0], None, "strictly increasing"),
+    (None, [1.0, 0.5], None, "strictly increasing"),
+    (None, [1.0], [[np.nan] * 12], "not finite"),
+    (None, [1.0], [[0.0] * 11], "expected 1 points of 12"),
+])
+def test_bad_trajectories_are_rejected_and_the_robot_holds(hubrobo, names, times, positions,
+                                                          reason):
+    sim = Simulator(hubrobo)
+    names = list(hubrobo.joint_names) if names is None else names
+    positions = [sim.joint_positions()] * len(times) if positions is None else positions
+    held = sim.follower.q_des.copy()
+    assert not sim.set_trajectory(names, times, positions)
+    errors = [e for e in sim.events if e["kind"] == "error"]
+    assert len(errors) == 1 and reason in errors[0]["reason"]
+    sim.step(10)
+    np.testing.assert_array_equal(sim.follower.q_des, held)
+
+
+def test_grasp_needs_the_surface_and_release_opens(hubrobo):
+    sim = Simulator(hubrobo, SimParams(initial_grasp=False))
+    q = sim.q.copy()
+    q[2] += 0.02  # the whole robot 2 cm above the surface
+    sim.dyn.q = q
+    assert not sim.command_gripper("lf", True)
+    assert sim.events[-1]["kind"] == "grasp_failed" and sim.states["lf"] == GripperState.OPEN
+    q[2] -= 0.018  # 2 mm: within the 5 mm tolerance
+    sim.dyn.q = q
+    assert sim.command_gripper("lf", True) and sim.states["lf"] == GripperState.GRASPING
+    assert sim.command_gripper("lf", False) and sim.states["lf"] == GripperState.OPEN
+    assert [e["kind"] for e in sim.events] == ["grasp_failed", "grasped", "released"]
+
+
+def test_the_bolted_limb_cannot_be_released(dual_arm):
+    sim = Simulator(dual_arm)
+    assert not sim.command_gripper("fixed", False)
+    assert sim.states["fixed"] == GripperState.GRASPING
+
+
+@pytest.mark.parametrize("field,value", [("contact_stiffness", 0.0), ("holding_force", -1.0),
+                                         ("physics_rate", 10.0), ("gravity", float("nan")),
+                                         ("kd", -0.1)])
+def test_bad_parameters_are_refused_by_name(field, value):
+    with pytest.raises(ValueError, match=field):
+        SimParams(**{field: value}).validate()
+
+
+def test_follower_interpolates_like_jtc():
+    f = TrajectoryFollower(np.zeros(1))
+    traj = make_trajectory(["j"], ["j"], [1.0, 2.0], [[1.0], [0.0]], [[1.0], [0.0]], start=0.0)
+    f.accept(traj, now=10.0, q_now=np.zeros(1), v_now=np.zeros(1))
+    f.sample(9.0)  # before any sampling after acceptance: holds
+    assert f.q_des[0] == 0.0
+    for t, q, v in ((10.0, 0.0, 0.0), (11.0, 1.0, 1.0), (12.0, 0.0, 0.0)):
+        f.sample(t)
+        assert f.q_des[0] == pytest.approx(q) and f.v_des[0] == pytest.approx(v)
+    # mid-segment of a cubic Hermite from (0, 0) to (1, 1) over 1 s: 0.5^2 (3 - 2 * 0.5)
+    # - ... computed from the Hermite basis
+    f.accept(traj, now=20.0, q_now=np.zeros(1), v_now=np.zeros(1))
+    f.sample(20.5)
+    s = 0.5
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    assert f.q_des[0] == pytest.approx(h01 * 1.0 + h11 * 1.0)
+    f.sample(30.0)  # holds the last point
+    assert f.q_des[0] == 0.0 and f.v_des[0] == 0.0 and not f.active
+    # without velocities: linear; a future start holds until it
+    lin = make_trajectory(["j"], ["j"], [1.0], [[2.0]], None, start=50.0)
+    f.accept(lin, now=40.0, q_now=np.zeros(1), v_now=np.zeros(1))
+    f.sample(45.0)
+    assert f.q_des[0] == 0.0
+    f.sample(50.25)
+    assert f.q_des[0] == pytest.approx(0.5) and f.v_des[0] == pytest.approx(2.0)
+
+
+def test_make_trajectory_reorders_to_the_robot_joints():
+    traj = make_trajectory(["a", "b"], ["b", "a"], [1.0], [[2.0, 1.0]], [[0.0, 0.5]])
+    np.testing.assert_array_equal(traj.positions, [[1.0, 2.0]])
+    np.testing.assert_array_equal(traj.velocities, [[0.5, 0.0]])
+    with pytest.raises(TrajectoryError, match="missing joints: b"):
+        make_trajectory(["a", "b"], ["a"], [1.0], [[1.0]])
