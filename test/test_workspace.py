@@ -14,7 +14,10 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("ramp_msgs_py", "ramp_planner", "ramp_sim_bridge", "ramp_bringup_scripts")
 # package -> executables `ros2 run` must find (they arrive with the issues that build them)
-EXECUTABLES = {"ramp_planner": ("describe",)}
+EXECUTABLES = {"ramp_planner": ("describe",), "ramp_sim_bridge": ("sim_bridge",)}
+# the command-line tools among them, run here with `--robot hubrobo --json` (nodes are run by
+# their own tests over DDS)
+DESCRIBERS = (("ramp_planner", "describe"),)
 
 
 def ros2_run_path(package: str, executable: str) -> Path:
@@ -43,15 +46,26 @@ def test_declared_package_dependencies_resolve(package):
 
 @pytest.mark.parametrize("package,executable",
                          [(p, e) for p, exes in EXECUTABLES.items() for e in exes])
-def test_ros2_run_finds_and_runs_the_executable(package, executable):
+def test_ros2_run_finds_the_executable(package, executable):
     path = ros2_run_path(package, executable)
     assert path.is_file() and os.access(path, os.X_OK), path
+
+
+@pytest.mark.parametrize("package,executable", DESCRIBERS)
+def test_ros2_run_runs_the_describer(package, executable):
+    path = ros2_run_path(package, executable)
     # ros2 run appends --ros-args; the program must accept it.
     out = subprocess.run([str(path), "--robot", "hubrobo", "--json", "--ros-args"],
                          capture_output=True, text=True, timeout=120, check=True)
     described = json.loads(out.stdout)
     assert described["robot"] == "hubrobo"
     assert set(described["limbs"]) == {"lf", "lh", "rh", "rf"}
+
+
+@pytest.mark.parametrize("script", ["ramp-describe", "ramp-sim-bridge"])
+def test_console_scripts_for_pip_users_exist(script):
+    exe = Path(sys.prefix) / "bin" / script
+    assert exe.is_file() and os.access(exe, os.X_OK), exe
 
 
 def test_console_script_for_pip_users():

@@ -1,0 +1,281 @@
+"""sim_bridge: the emulated HubRobo or dual-arm robot behind the hardware's ROS 2 interface.
+
+It owns time: a physics thread steps the core (``simulator.Simulator``) in chunks of one
+publish period, publishes ``clock`` and every stream stamped with simulation time, and paces
+itself to ``real_time_factor`` x wall time (0: as fast as the machine allows). Subscriptions
+only queue commands; the physics thread applies them between chunks. This module converts
+messages and calls the core; nothing physical happens here.
+
+    ros2 run ramp_sim_bridge sim_bridge --ros-args -p robot:=hubrobo
+"""
+from __future__ import annotations
+
+import collections
+import sys
+import threading
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from ramp_msgs_py import conversions as cv
+from ramp_msgs_py import qos, topics
+from ramp_msgs_py.enums import GripperState
+from ramp_planner.robots import SPECS, load_robot
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String, UInt8
+from trajectory_msgs.msg import JointTrajectory
+
+from .simulator import G0, SimParams, Simulator
+
+
+def _float(name, default, lo, hi, text):
+    return name, float(default), ParameterDescriptor(
+        description=text, floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi)])
+
+
+def _int(name, default, lo, hi, text):
+    return name, int(default), ParameterDescriptor(
+        description=text, integer_range=[IntegerRange(from_value=lo, to_value=hi)])
+
+
+PARAMETERS = (
+    ("robot", "hubrobo", ParameterDescriptor(
+        description=f"robot model: {' | '.join(SPECS)}", read_only=True)),
+    _float("real_time_factor", 1.0, 0.0, 1000.0,
+           "simulated s per wall s; 1.0 like hardware, 0 as fast as possible"),
+    _float("contact_stiffness", 4000.0, 1.0, 1e7, "gripper contact spring, N/m"),
+    _float("contact_damping", 1.0, 0.0, 1e4, "gripper contact damper, N s/m"),
+    _float("holding_force", 0.9, 1e-6, 1e4, "tensile normal force that detaches a gripper, N"),
+    _float("gravity", 1e-6 * G0, 0.0, 20.0,
+           "gravity along world -z, m/s^2 (1e-6 G; out of the dual-arm's plane)"),
+    _float("grasp_tolerance", 0.005, 1e-6, 0.1, "a grasp succeeds this close to the surface, m"),
+    _float("torsional_stiffness", 50.0, 0.0, 1e6, "bolted limb: torsional spring, N m/rad"),
+    _float("torsional_damping", 0.5, 0.0, 1e4, "bolted limb: torsional damper, N m s/rad"),
+    _float("pd_kp", 3.0, 0.0, 1e4, "HubRobo PD torque loop: stiffness, N m/rad"),
+    _float("pd_kd", 0.05, 0.0, 1e3, "HubRobo PD torque loop: damping, N m s/rad"),
+    _float("velocity_kp", 5.0, 0.0, 1e4, "dual-arm velocity control: position gain, 1/s"),
+    _float("velocity_kv", 5.0, 0.0, 1e4, "dual-arm velocity servo: gain, N m s/rad"),
+    _int("physics_rate", 1000, 100, 100000, "physics steps per simulated second"),
+    _float("publish_rate", 100.0, 1.0, 10000.0, "streams per simulated second"),
+    _float("diagnostics_rate", 10.0, 0.1, 1000.0, "diagnostics per simulated second"),
+    ("initial_grasp", True, ParameterDescriptor(
+        description="start with every gripper grasping at the stance", read_only=True)),
+)
+
+
+class SimBridge(Node):
+    """The emulated robot node. Raises ValueError (or a ParameterException) on bad
+    parameters, before anything is published."""
+
+    def __init__(self, **kwargs):
+        super().__init__("sim_bridge", **kwargs)
+        for name, default, descriptor in PARAMETERS:
+            self.declare_parameter(name, default, descriptor)
+        get = lambda n: self.get_parameter(n).value  # noqa: E731
+        robot_name = get("robot")
+        if robot_name not in SPECS:
+            raise ValueError(f"parameter robot = {robot_name!r}: expected one of "
+                             f"{', '.join(SPECS)}")
+        velocity = robot_name == "dual_arm"
+        params = SimParams(
+            contact_stiffness=get("contact_stiffness"), contact_damping=get("contact_damping"),
+            holding_force=get("holding_force"), gravity=get("gravity"),
+            physics_rate=float(get("physics_rate")), grasp_tolerance=get("grasp_tolerance"),
+            kp=get("velocity_kp") if velocity else get("pd_kp"),
+            kd=get("velocity_kv") if velocity else get("pd_kd"),
+            torsional_stiffness=get("torsional_stiffness"),
+            torsional_damping=get("torsional_damping"),
+            initial_grasp=get("initial_grasp")).validate()
+        self.rtf = get("real_time_factor")
+        self.chunk = int(round(params.physics_rate / get("publish_rate")))
+        if self.chunk < 1:
+            raise ValueError(f"publish_rate = {get('publish_rate')} exceeds physics_rate = "
+                             f"{params.physics_rate}")
+        self.diag_every = max(1, int(round(get("publish_rate") / get("diagnostics_rate"))))
+        self.robot = load_robot(robot_name)
+        self.sim = Simulator(self.robot, params)
+        self.limbs = self.sim.limbs
+
+        self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES, qos.STREAM)
+        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, qos.STREAM)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, qos.STREAM)
+        self.pub_events = self.create_publisher(String, topics.EVENTS, qos.EVENTS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.STREAM)
+        self.pub_description = self.create_publisher(String, topics.ROBOT_DESCRIPTION,
+                                                      qos.LATCHED)
+        self.pub_wrench = {lb: self.create_publisher(WrenchStamped, topics.gripper_wrench(lb),
+                                                     qos.STREAM) for lb in self.limbs}
+        self.pub_state = {lb: self.create_publisher(UInt8, topics.gripper_state(lb), qos.LATCHED)
+                          for lb in self.limbs}
+        self._inbox: collections.deque = collections.deque()  # thread-safe appends / pops
+        self.create_subscription(JointTrajectory, topics.JOINT_TRAJECTORY, self._on_trajectory,
+                                 qos.COMMAND)
+        for lb in self.limbs:
+            self.create_subscription(Bool, topics.gripper_command(lb),
+                                     lambda msg, lb=lb: self._inbox.append(("gripper", lb,
+                                                                            bool(msg.data))),
+                                     qos.COMMAND)
+        self.pub_description.publish(String(data=self.robot.urdf_xml))
+        self._states: dict = {}
+        self._publish_gripper_states()
+        self._flush_events()
+        self.measured_rtf = 0.0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="physics", daemon=True)
+        self.get_logger().info(
+            f"{robot_name}: physics {params.physics_rate:g} Hz, publishing every {self.chunk} "
+            f"steps, real_time_factor {self.rtf:g}")
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
+
+    # --- commands (executor thread: queue only) ----------------------------------------------
+    def _on_trajectory(self, msg: JointTrajectory) -> None:
+        try:
+            self._inbox.append(("trajectory",) + tuple(cv.joint_trajectory_to_arrays(msg)))
+        except Exception as exc:  # a malformed message must not kill the node
+            self._inbox.append(("bad", f"unreadable trajectory: {exc}"))
+
+    def _apply_commands(self) -> None:
+        sim = self.sim
+        while self._inbox:
+            cmd = self._inbox.popleft()
+            if cmd[0] == "trajectory":
+                _, names, times, positions, velocities, start = cmd
+                if sim.set_trajectory(names, times, positions, velocities, start):
+                    self.get_logger().debug(f"trajectory of {len(times)} points accepted")
+            elif cmd[0] == "gripper":
+                sim.command_gripper(cmd[1], cmd[2])
+            else:
+                sim._event("error", what="command rejected", reason=cmd[1])
+
+    # --- physics thread ---------------------------------------------------------------------
+    def _run(self) -> None:
+        sim = self.sim
+        wall0, sim0 = time.monotonic(), sim.t
+        window_wall, window_sim = wall0, sim0
+        ticks = 0
+        try:
+            self._publish_streams()
+            while not self._stop.is_set() and rclpy.ok(context=self.context):
+                self._apply_commands()
+                sim.step(self.chunk)
+                if not (np.all(np.isfinite(sim.q)) and np.all(np.isfinite(sim.v))):
+                    sim._event("error", what="simulation diverged", reason="non-finite state")
+                    self._flush_events()
+                    self.get_logger().error("simulation diverged; stopping the physics")
+                    return
+                self._publish_streams()
+                self._flush_events()
+                self._publish_gripper_states()
+                ticks += 1
+                now = time.monotonic()
+                if ticks % self.diag_every == 0:
+                    if now > window_wall:
+                        self.measured_rtf = (sim.t - window_sim) / (now - window_wall)
+                    window_wall, window_sim = now, sim.t
+                    self._publish_diagnostics()
+                if self.rtf > 0.0:
+                    delay = wall0 + (sim.t - sim0) / self.rtf - now
+                    if delay > 0.0:
+                        self._stop.wait(delay)
+                    elif delay < -0.5:  # too slow to keep up: do not try to catch up later
+                        wall0, sim0 = now, sim.t
+                else:
+                    time.sleep(0)  # let the executor thread take its commands
+        except Exception as exc:  # report, never die silently
+            if rclpy.ok(context=self.context):
+                self.get_logger().error(f"physics thread failed: {exc!r}")
+
+    def _publish_streams(self) -> None:
+        sim, t = self.sim, self.sim.t
+        self.pub_clock.publish(cv.clock(t))
+        self.pub_joints.publish(cv.joint_state(sim.joint_names, sim.joint_positions(),
+                                               sim.joint_velocities(), sim.joint_efforts(), t))
+        pos, quat = sim.base_pose()
+        lin, ang = sim.base_twist()
+        self.pub_odom.publish(cv.odometry(pos, quat, lin, ang, t))
+        for i, lb in enumerate(self.limbs):
+            self.pub_wrench[lb].publish(cv.wrench_stamped(sim.forces[i], sim.moments[i], t))
+
+    def _publish_gripper_states(self) -> None:
+        for lb, state in self.sim.states.items():
+            if self._states.get(lb) != state:
+                self._states[lb] = state
+                self.pub_state[lb].publish(UInt8(data=int(state)))
+
+    def _flush_events(self) -> None:
+        for ev in self.sim.pop_events():
+            self.pub_events.publish(String(data=cv.event(**ev).data))
+            # rclpy wants one severity per call site
+            if ev["kind"] in ("detached", "error", "grasp_failed"):
+                self.get_logger().warning(f"event {ev}")
+            else:
+                self.get_logger().info(f"event {ev}")
+
+    def _publish_diagnostics(self) -> None:
+        sim = self.sim
+        msg = DiagnosticArray()
+        msg.header.stamp = cv.to_time(sim.t)
+        c = sim.contacts
+        for i, lb in enumerate(self.limbs):
+            state = GripperState(int(c.state[i]))
+            st = DiagnosticStatus(name=f"sim_bridge: gripper {lb}", hardware_id=self.robot.name)
+            st.level = DiagnosticStatus.WARN if state == GripperState.DETACHED \
+                else DiagnosticStatus.OK
+            st.message = state.name.lower()
+            force = float(np.linalg.norm(sim.forces[i]))
+            margin = c.holding_force - float(c.pull[i])
+            st.values = [KeyValue(key="state", value=state.name.lower()),
+                         KeyValue(key="force_N", value=f"{force:.6g}"),
+                         KeyValue(key="pull_N", value=f"{float(c.pull[i]):.6g}"),
+                         KeyValue(key="reaction_margin_N",
+                                  value="bolted" if c.bolted[i] else f"{margin:.6g}")]
+            msg.status.append(st)
+        timing = DiagnosticStatus(name="sim_bridge: timing", hardware_id=self.robot.name,
+                                  level=DiagnosticStatus.OK, message="running")
+        timing.values = [KeyValue(key="sim_time_s", value=f"{sim.t:.6f}"),
+                         KeyValue(key="real_time_factor_set", value=f"{self.rtf:g}"),
+                         KeyValue(key="real_time_factor_measured",
+                                  value=f"{self.measured_rtf:.4g}")]
+        msg.status.append(timing)
+        self.pub_diag.publish(msg)
+
+
+def main(args=None) -> int:
+    """Init, build (validating the parameters), spin, shut down cleanly."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = SimBridge()
+        except (ValueError, ParameterException) as exc:
+            print(f"sim_bridge: bad parameters: {exc}", file=sys.stderr)
+            return 1
+        node.start()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.stop()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,169 @@
+"""The sim_bridge node over real DDS, started as `ros2 run` would (its installed executable):
+a test node publishes a trajectory and sees joint_states follow it and wrenches come out;
+bad trajectories give error events while the robot holds; bad parameters stop it at start."""
+import math
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from ament_index_python.packages import get_package_prefix
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from ramp_msgs_py import conversions as cv
+from ramp_msgs_py import qos, topics
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String, UInt8
+from trajectory_msgs.msg import JointTrajectory
+
+LIMBS = ("lf", "lh", "rh", "rf")
+EXE = Path(get_package_prefix("ramp_sim_bridge")) / "lib" / "ramp_sim_bridge" / "sim_bridge"
+
+
+class Probe:
+    """A test node that keeps the latest message of every sim_bridge topic."""
+
+    def __init__(self, context):
+        self.node = Node("probe", context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.latest, self.events, self.joints_after = {}, [], []
+        self.states = {}
+        sub = self.node.create_subscription
+        keep = lambda key: (lambda m: self.latest.__setitem__(key, m))  # noqa: E731
+        sub(JointState, topics.JOINT_STATES, self._on_joints, qos.STREAM)
+        sub(Odometry, topics.ODOM, keep("odom"), qos.STREAM)
+        sub(Clock, topics.CLOCK, keep("clock"), qos.STREAM)
+        sub(DiagnosticArray, topics.DIAGNOSTICS, keep("diagnostics"), qos.STREAM)
+        sub(String, topics.ROBOT_DESCRIPTION, keep("description"), qos.LATCHED)
+        sub(String, topics.EVENTS, lambda m: self.events.append(cv.event_from_msg(m)),
+            qos.EVENTS)
+        for lb in LIMBS:
+            sub(WrenchStamped, topics.gripper_wrench(lb), keep("wrench_" + lb), qos.STREAM)
+            sub(UInt8, topics.gripper_state(lb),
+                lambda m, lb=lb: self.states.__setitem__(lb, m.data), qos.LATCHED)
+        self.pub_traj = self.node.create_publisher(JointTrajectory, topics.JOINT_TRAJECTORY,
+                                                   qos.COMMAND)
+        self.pub_grip = {lb: self.node.create_publisher(Bool, topics.gripper_command(lb),
+                                                        qos.COMMAND) for lb in LIMBS}
+
+    def _on_joints(self, msg):
+        self.latest["joints"] = msg
+        self.joints_after.append(msg)
+        del self.joints_after[:-50]
+
+    def wait_for(self, condition, what, timeout=60.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+            if condition():
+                return
+        raise AssertionError(f"timed out waiting for {what}; events {self.events}")
+
+    def wait_for_subscribers(self, publisher):
+        self.wait_for(lambda: publisher.get_subscription_count() > 0, "sim_bridge subscribing")
+
+    def joints(self):
+        msg = self.latest["joints"]
+        return dict(zip(msg.name, msg.position))
+
+
+@pytest.fixture(scope="module")
+def bridge():
+    proc = subprocess.Popen([str(EXE), "--ros-args", "-p", "robot:=hubrobo",
+                             "-p", "real_time_factor:=0.0", "-p", "publish_rate:=50.0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    probe = Probe(context)
+    try:
+        yield probe
+    finally:
+        probe.node.destroy_node()
+        rclpy.shutdown(context=context)
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+        assert proc.returncode == 0, out[-3000:]
+
+
+def test_latched_description_and_gripper_states(bridge):
+    bridge.wait_for(lambda: "description" in bridge.latest and len(bridge.states) == 4,
+                    "robot_description and gripper states")
+    assert '<robot name="hubrobo">' in bridge.latest["description"].data
+    assert bridge.states == {lb: 1 for lb in LIMBS}
+
+
+def test_streams_come_out_stamped_with_sim_time(bridge):
+    keys = ["joints", "odom", "clock", "diagnostics"] + ["wrench_" + lb for lb in LIMBS]
+    bridge.wait_for(lambda: all(k in bridge.latest for k in keys), "every stream")
+    t = cv.from_time(bridge.latest["clock"].clock)
+    bridge.wait_for(lambda: cv.from_time(bridge.latest["clock"].clock) > t + 0.5,
+                    "the clock advancing")
+    odom = bridge.latest["odom"]
+    assert odom.header.frame_id == "world" and odom.child_frame_id == "base_link"
+    for lb in LIMBS:
+        w = bridge.latest["wrench_" + lb]
+        force, moment, stamp = cv.wrench_to_arrays(w)
+        assert w.header.frame_id == "world" and stamp > 0.0
+        assert np.all(np.isfinite(force)) and np.linalg.norm(force) > 0.0  # 1e-6 G on springs
+    names = {s.name for s in bridge.latest["diagnostics"].status}
+    assert {f"sim_bridge: gripper {lb}" for lb in LIMBS} <= names
+
+
+def test_joint_states_follow_a_trajectory_and_bad_ones_are_rejected(bridge):
+    bridge.wait_for(lambda: "joints" in bridge.latest, "joint_states")
+    bridge.wait_for_subscribers(bridge.pub_grip["lf"])
+    bridge.pub_grip["lf"].publish(Bool(data=False))
+    bridge.wait_for(lambda: bridge.states.get("lf") == 0, "lf released")
+    start = bridge.joints()
+    names = list(start)
+    goal = dict(start, lf_joint1=start["lf_joint1"] + 0.2, lf_joint2=start["lf_joint2"] + 0.3)
+    mid = {n: (start[n] + goal[n]) / 2 for n in names}
+    bridge.wait_for_subscribers(bridge.pub_traj)
+    bridge.pub_traj.publish(cv.joint_trajectory(
+        names, [0.5, 1.0], [[mid[n] for n in names], [goal[n] for n in names]],
+        [[(goal[n] - start[n]) / 1.0 for n in names], [0.0] * len(names)]))
+    reached = lambda: all(abs(bridge.joints()[n] - goal[n]) < 0.01 for n in names)  # noqa
+    bridge.wait_for(reached, "joint_states reaching the goal")
+    # the swing's reaction shows in the wrenches of the grasping grippers
+    assert np.linalg.norm(cv.wrench_to_arrays(bridge.latest["wrench_lh"])[0]) > 1e-4
+    assert np.all(cv.wrench_to_arrays(bridge.latest["wrench_lf"])[0] == 0.0)
+
+    bad = [cv.joint_trajectory(["spider_joint"] + names[1:], [1.0], [[0.0] * len(names)]),
+           cv.joint_trajectory(names, [1.0, 1.0], [[goal[n] for n in names]] * 2)]
+    nan = cv.joint_trajectory(names, [1.0], [[goal[n] for n in names]])
+    nan.points[0].positions[0] = math.nan
+    bad.append(nan)
+    for msg in bad:
+        bridge.pub_traj.publish(msg)
+    errors = lambda: [e for e in bridge.events if e["kind"] == "error"]  # noqa: E731
+    bridge.wait_for(lambda: len(errors()) == 3, f"three error events", timeout=10)
+    reasons = " | ".join(e["reason"] for e in errors())
+    assert "unknown joints: spider_joint" in reasons
+    assert "strictly increasing" in reasons and "not finite" in reasons
+    bridge.joints_after.clear()
+    bridge.wait_for(lambda: len(bridge.joints_after) >= 20, "joint_states after the errors")
+    for msg in bridge.joints_after:
+        for n, q in zip(msg.name, msg.position):
+            assert abs(q - goal[n]) < 0.01, n  # holding the last good goal
+
+
+@pytest.mark.parametrize("override,needle", [("contact_stiffness:=-5.0", "contact_stiffness"),
+                                             ("robot:=spider", "spider")])
+def test_bad_parameters_stop_the_node_at_start(override, needle):
+    out = subprocess.run([str(EXE), "--ros-args", "-p", override], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode != 0
+    assert needle in out.stderr + out.stdout
