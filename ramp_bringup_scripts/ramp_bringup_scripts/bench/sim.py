@@ -1,0 +1,113 @@
+"""Simulator benchmarks: simulated seconds per wall second for HubRobo at 1 kHz, all four
+grippers grasping while the joints follow a trajectory; the physics core alone
+(``sim_rtf_core``) and through the sim_bridge node over DDS (``sim_rtf_node``, measured on
+the /clock it publishes, as fast as it can run: real_time_factor 0)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+SIM_SECONDS = 5.0  # core
+NODE_WALL_SECONDS = 5.0
+
+
+def _wiggle(joint_names, q0, duration: float, points: int = 50):
+    """A gentle joint-space sway (+-0.02 rad) that keeps every gripper attached."""
+    t = np.linspace(duration / points, duration, points)
+    phase = np.arange(len(q0))
+    pos = q0 + 0.02 * np.sin(2 * np.pi * 0.5 * t[:, None] + phase)
+    vel = 0.02 * 2 * np.pi * 0.5 * np.cos(2 * np.pi * 0.5 * t[:, None] + phase)
+    vel[-1] = 0.0
+    return list(joint_names), t, pos, vel
+
+
+def core() -> float:
+    from ramp_planner.robots import load_robot
+    from ramp_sim_bridge.simulator import Simulator
+
+    robot = load_robot("hubrobo")
+    sim = Simulator(robot)
+    assert sim.params.physics_rate == 1000.0
+    sim.set_trajectory(*_wiggle(robot.joint_names, sim.joint_positions(), SIM_SECONDS))
+    sim.step(100)  # warm-up
+    steps = int(SIM_SECONDS * sim.params.physics_rate)
+    start = time.perf_counter()
+    sim.step(steps)
+    wall = time.perf_counter() - start
+    rtf = steps * sim.dt / wall
+    detached = [e for e in sim.events if e["kind"] == "detached"]
+    print(f"core: {steps} steps in {wall:.3f} s, {1e6 * wall / steps:.1f} us/step, "
+          f"RTF {rtf:.1f}; max gripper force {np.abs(sim.forces).max():.3g} N; "
+          f"detachments {len(detached)}")
+    return rtf
+
+
+def node() -> float:
+    import rclpy
+    from ament_index_python.packages import get_package_prefix
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from ramp_msgs_py import conversions as cv
+    from ramp_msgs_py import qos, topics
+    from ramp_planner.robots import load_robot
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory
+
+    exe = Path(get_package_prefix("ramp_sim_bridge")) / "lib" / "ramp_sim_bridge" / "sim_bridge"
+    env = dict(os.environ, ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID",
+                                                         str(1 + os.getpid() % 100)))
+    os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
+    proc = subprocess.Popen([str(exe), "--ros-args", "-p", "robot:=hubrobo",
+                             "-p", "real_time_factor:=0.0", "-p", "physics_rate:=1000"],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    probe = Node("bench_probe", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(probe)
+    clocks, joints = [], [0]
+    probe.create_subscription(Clock, topics.CLOCK,
+                              lambda m: clocks.append((time.monotonic(),
+                                                       cv.from_time(m.clock))), qos.STREAM)
+    probe.create_subscription(JointState, topics.JOINT_STATES,
+                              lambda m: joints.__setitem__(0, joints[0] + 1), qos.STREAM)
+    pub = probe.create_publisher(JointTrajectory, topics.JOINT_TRAJECTORY, qos.COMMAND)
+    try:
+        deadline = time.monotonic() + 60.0
+        while (pub.get_subscription_count() == 0 or not clocks) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        if not clocks:
+            raise RuntimeError("sim_bridge did not come up")
+        robot = load_robot("hubrobo")
+        stance = [robot.stance_q()[robot.model.joints[robot.model.getJointId(j)].idx_q]
+                  for j in robot.joint_names]
+        pub.publish(cv.joint_trajectory(*_wiggle(robot.joint_names, np.array(stance), 1000.0)))
+        clocks.clear()
+        joints[0] = 0
+        end = time.monotonic() + NODE_WALL_SECONDS
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        (w0, s0), (w1, s1) = clocks[0], clocks[-1]
+        rtf = (s1 - s0) / (w1 - w0)
+        print(f"node: {s1 - s0:.2f} sim s in {w1 - w0:.2f} wall s, RTF {rtf:.1f}; received "
+              f"{len(clocks)} clock and {joints[0]} joint_states messages")
+        return rtf
+    finally:
+        executor.shutdown()
+        probe.destroy_node()
+        rclpy.shutdown(context=context)
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def run() -> dict[str, float]:
+    return {"sim_rtf_core": core(), "sim_rtf_node": node()}
