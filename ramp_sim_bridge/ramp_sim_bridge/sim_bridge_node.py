@@ -125,6 +125,7 @@ class SimBridge(Node):
                                      qos.COMMAND)
         self.pub_description.publish(String(data=self.robot.urdf_xml))
         self._states: dict = {}
+        self._msgs = None  # the stream messages, refilled at every publish
         self._publish_gripper_states()
         self._flush_events()
         self.measured_rtf = 0.0
@@ -173,7 +174,9 @@ class SimBridge(Node):
             while not self._stop.is_set() and rclpy.ok(context=self.context):
                 self._apply_commands()
                 sim.step(self.chunk)
-                if not (np.all(np.isfinite(sim.q)) and np.all(np.isfinite(sim.v))):
+                if not (np.isfinite(sim.q).all() and np.isfinite(sim.v).all()
+                        and np.isfinite(sim.forces).all() and np.isfinite(sim.moments).all()
+                        and np.isfinite(sim.tau_full).all()):
                     sim._event("error", what="simulation diverged", reason="non-finite state")
                     self._flush_events()
                     self.get_logger().error("simulation diverged; stopping the physics")
@@ -194,22 +197,53 @@ class SimBridge(Node):
                         self._stop.wait(delay)
                     elif delay < -0.5:  # too slow to keep up: do not try to catch up later
                         wall0, sim0 = now, sim.t
-                else:
-                    time.sleep(0)  # let the executor thread take its commands
+                # (no yield when running flat out: the interpreter's switch interval lets the
+                # executor thread take commands; sleep(0) would hand the core to other
+                # processes on a busy machine)
         except Exception as exc:  # report, never die silently
             if rclpy.ok(context=self.context):
                 self.get_logger().error(f"physics thread failed: {exc!r}")
 
     def _publish_streams(self) -> None:
+        """Clock, joint_states, odom and wrenches of this instant. The messages are built once
+        (``cv`` builders, which check finiteness) and then refilled in place: the state was
+        checked finite by the caller, and this runs at publish rate x real-time factor."""
         sim, t = self.sim, self.sim.t
-        self.pub_clock.publish(cv.clock(t))
-        self.pub_joints.publish(cv.joint_state(sim.joint_names, sim.joint_positions(),
-                                               sim.joint_velocities(), sim.joint_efforts(), t))
+        stamp = cv.to_time(t)
         pos, quat = sim.base_pose()
         lin, ang = sim.base_twist()
-        self.pub_odom.publish(cv.odometry(pos, quat, lin, ang, t))
+        if self._msgs is None:
+            self._msgs = (cv.clock(t),
+                          cv.joint_state(sim.joint_names, sim.joint_positions(),
+                                         sim.joint_velocities(), sim.joint_efforts(), t),
+                          cv.odometry(pos, quat, lin, ang, t),
+                          [cv.wrench_stamped(sim.forces[i], sim.moments[i], t)
+                           for i in range(len(self.limbs))])
+        clock, joints, odom, wrenches = self._msgs
+        clock.clock = stamp
+        self.pub_clock.publish(clock)
+        joints.header.stamp = stamp
+        joints.position = sim.joint_positions().tolist()
+        joints.velocity = sim.joint_velocities().tolist()
+        joints.effort = sim.joint_efforts().tolist()
+        self.pub_joints.publish(joints)
+        odom.header.stamp = stamp
+        pose, twist = odom.pose.pose, odom.twist.twist
+        p, o = pose.position, pose.orientation
+        p.x, p.y, p.z = pos.tolist()
+        o.x, o.y, o.z, o.w = quat.tolist()
+        tl, ta = twist.linear, twist.angular
+        tl.x, tl.y, tl.z = lin.tolist()
+        ta.x, ta.y, ta.z = ang.tolist()
+        self.pub_odom.publish(odom)
+        forces, moments = sim.forces.tolist(), sim.moments.tolist()
         for i, lb in enumerate(self.limbs):
-            self.pub_wrench[lb].publish(cv.wrench_stamped(sim.forces[i], sim.moments[i], t))
+            w = wrenches[i]
+            w.header.stamp = stamp
+            f, m = w.wrench.force, w.wrench.torque
+            f.x, f.y, f.z = forces[i]
+            m.x, m.y, m.z = moments[i]
+            self.pub_wrench[lb].publish(w)
 
     def _publish_gripper_states(self) -> None:
         for lb, state in self.sim.states.items():

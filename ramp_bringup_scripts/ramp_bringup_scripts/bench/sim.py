@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-SIM_SECONDS = 5.0  # core
+SIM_SECONDS = 2.0  # core, per repetition
+REPEATS = 5  # the core's best repetition counts (timeit's rule: others' load only slows)
 NODE_WALL_SECONDS = 5.0
 
 
@@ -33,17 +34,21 @@ def core() -> float:
     robot = load_robot("hubrobo")
     sim = Simulator(robot)
     assert sim.params.physics_rate == 1000.0
-    sim.set_trajectory(*_wiggle(robot.joint_names, sim.joint_positions(), SIM_SECONDS))
+    sim.set_trajectory(*_wiggle(robot.joint_names, sim.joint_positions(),
+                                SIM_SECONDS * (REPEATS + 1)))
     sim.step(100)  # warm-up
     steps = int(SIM_SECONDS * sim.params.physics_rate)
-    start = time.perf_counter()
-    sim.step(steps)
-    wall = time.perf_counter() - start
-    rtf = steps * sim.dt / wall
+    walls = []
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        sim.step(steps)
+        walls.append(time.perf_counter() - start)
+    rtf = steps * sim.dt / min(walls)
     detached = [e for e in sim.events if e["kind"] == "detached"]
-    print(f"core: {steps} steps in {wall:.3f} s, {1e6 * wall / steps:.1f} us/step, "
-          f"RTF {rtf:.1f}; max gripper force {np.abs(sim.forces).max():.3g} N; "
-          f"detachments {len(detached)}")
+    print(f"core: {REPEATS} x {steps} steps, best {min(walls):.3f} s "
+          f"({1e6 * min(walls) / steps:.1f} us/step), median {np.median(walls):.3f} s; "
+          f"RTF best {rtf:.1f}, median {steps * sim.dt / np.median(walls):.1f}; "
+          f"max gripper force {np.abs(sim.forces).max():.3g} N; detachments {len(detached)}")
     return rtf
 
 
