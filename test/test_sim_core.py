@@ -282,3 +282,22 @@ def test_make_trajectory_reorders_to_the_robot_joints():
     np.testing.assert_array_equal(traj.velocities, [[0.5, 0.0]])
     with pytest.raises(TrajectoryError, match="missing joints: b"):
         make_trajectory(["a", "b"], ["a"], [1.0], [[1.0]])
+
+
+def test_the_inlined_step_equals_the_general_step(hubrobo):
+    """HubRobo runs an inlined copy of the step loop for speed; it must be the same physics,
+    detachment included."""
+    runs = []
+    for general in (False, True):
+        sim = Simulator(hubrobo, SimParams(gravity=0.0))
+        q0 = sim.joint_positions()
+        target = q0.copy()
+        target[1] += 0.3
+        sim.set_trajectory(hubrobo.joint_names, [1.0], [target], [np.zeros(12)])
+        for _ in range(150):
+            sim._step_general(10) if general else sim.step(10)
+        runs.append((sim.q.copy(), sim.v.copy(), sim.forces.copy(), sim.events))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    np.testing.assert_array_equal(runs[0][2], runs[1][2])
+    assert runs[0][3] == runs[1][3] and any(e["kind"] == "detached" for e in runs[0][3])

@@ -52,6 +52,7 @@ class FloatingDynamics:
             self._local[i, :, :3] = placement.rotation.T
             self._local[i, :, 3:] = (pin.skew(placement.translation) @ placement.rotation).T
         self._wrench_local = np.zeros((n, 1, 6))
+        self._rf = np.zeros((n, 1, 3))
         self._moment_local = np.zeros((n, 3))
         self._pairs = list(zip(self.frame_ids, range(n)))
         self.implicit_damping: np.ndarray | None = None  # diagonal D (nv), or None
@@ -76,7 +77,7 @@ class FloatingDynamics:
         """External forces F (n x 3, world) at the gripper points, moments M (world, about
         the points) if given; R must be current (update_kinematics)."""
         W = self._wrench_local
-        np.matmul(np.matmul(F[:, None, :], self.R), self._local, out=W)
+        np.matmul(np.matmul(F[:, None, :], self.R, out=self._rf), self._local, out=W)
         if M is not None:
             # a pure moment: rotate to the frame, then to the joint (same for every point)
             ml = np.einsum("nji,nj->ni", self.R, M)

@@ -87,6 +87,7 @@ class TrajectoryFollower:
     def __init__(self, q_hold: np.ndarray):
         n = len(q_hold)
         self._qv = np.zeros((2, n))  # q_des and v_des are views of its rows
+        self._basis = np.array(((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0)))
         self.q_des, self.v_des = self._qv[0], self._qv[1]
         self.q_des[:] = q_hold
         self._t0 = np.array([-np.inf])  # segment start times (absolute), per segment
@@ -156,7 +157,9 @@ class TrajectoryFollower:
         x = t - t0[s]
         # rows (q_des, v_des) = basis^T @ coefficients, one matrix product
         xx = x * x
-        basis = np.array(((1.0, x, xx, xx * x), (0.0, 1.0, 2.0 * x, 3.0 * xx)))
+        basis = self._basis
+        basis[0, 1], basis[0, 2], basis[0, 3] = x, xx, xx * x
+        basis[1, 2], basis[1, 3] = 2.0 * x, 3.0 * xx
         np.matmul(basis, self._coef[s], out=self._qv)
 
 

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+import pinocchio as pin
 from ramp_msgs_py.enums import GripperState
 from ramp_planner.robots import Robot
 
@@ -170,6 +171,78 @@ class Simulator:
     # --- stepping -------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
         """Advance n physics steps."""
+        if not self._bolted_idx and self.control == "pd_torque":
+            self._step_fast(n)
+        else:
+            self._step_general(n)
+
+    def _step_fast(self, n: int) -> None:
+        """``_step_general`` for robots without bolted limbs under PD torque control, with the
+        module calls inlined: the same operations in the same order, on the same buffers
+        (the per-step Python overhead is what limits the real-time factor)."""
+        dyn, c, follower, ctrl = self.dyn, self.contacts, self.follower, self.controller
+        model, data, fext = dyn.model, dyn.data, dyn.fext
+        fk, ufp, aba, integrate = (pin.forwardKinematics, pin.updateFramePlacement, pin.aba,
+                                   pin.integrate)
+        mul, sub, add, matmul, dot = np.multiply, np.subtract, np.add, np.matmul, np.dot
+        H, P, R, pairs = dyn._H, dyn.P, dyn.R, dyn._pairs
+        F, tmp, kc, cc, ka, pull = c.force, c._tmp, c._kc, c._c, c._ka, c.pull
+        pull_dir, F_rows = c._pull_dir, c.force[:, None, :]
+        RF, W, local, views = dyn._rf, dyn._wrench_local, dyn._local, dyn._fext_views
+        p_prev, qs, tau_full, v, dv, dt = self._p_prev, self._qs, self.tau_full, dyn.v, \
+            dyn._dv, self.dt
+        v_joints = v[self._vs]
+        kp, kd, lim, nlim, tau, t2 = (ctrl.kp, ctrl.kd, ctrl.limit, ctrl._neg_limit, ctrl.tau,
+                                      ctrl._tmp)
+        q_des, v_des = follower.q_des, follower.v_des
+        wrench_rows = [(view, W[i, 0]) for i, view in enumerate(views)]
+        q, steps = dyn.q, self.steps
+        for _ in range(n):
+            fk(model, data, q)
+            for f, i in pairs:
+                H[i] = ufp(model, data, f).homogeneous
+            mul(P, kc, out=F)
+            mul(p_prev, cc, out=tmp)
+            sub(tmp, F, out=F)
+            add(F, ka, out=F)
+            dot(F, pull_dir, out=pull)
+            for pl, hold in zip(pull.tolist(), c._hold):
+                if pl > hold:
+                    dyn.q, self.steps, self.t = q, steps, steps * dt
+                    self._detach_over(P, p_prev)
+                    break
+            matmul(matmul(F_rows, R, out=RF), local, out=W)
+            for view, row in wrench_rows:
+                view[:] = row
+            p_prev[:] = P
+            if follower.active:
+                follower.sample(steps * dt)
+            sub(q_des, q[qs], out=tau)
+            mul(tau, kp, out=tau)
+            sub(v_des, v_joints, out=t2)
+            mul(t2, kd, out=t2)
+            add(tau, t2, out=tau)
+            np.minimum(tau, lim, out=tau)
+            np.maximum(tau, nlim, out=tau)
+            a = aba(model, data, q, v, tau_full, fext)
+            mul(a, dt, out=dv)
+            add(v, dv, out=v)
+            mul(v, dt, out=dv)
+            q = integrate(model, q, dv)
+            steps += 1
+        dyn.q, self.steps, self.t = q, steps, steps * dt
+
+    def _detach_over(self, P, p_prev) -> None:
+        """Detach every gripper pulled beyond its holding force (in limb order), with events."""
+        c = self.contacts
+        i = c.forces(P, p_prev)
+        while i >= 0:  # the grip fails this step: no force from it any more
+            pull = float(c.pull[i])
+            c.detach(i)
+            self._event("detached", limb=self.limbs[i], pull_N=round(pull, 6))
+            i = c.forces(P, p_prev)
+
+    def _step_general(self, n: int) -> None:
         dyn, c, follower, ctrl = self.dyn, self.contacts, self.follower, self.controller
         dt, qs, vs, tau_full = self.dt, self._qs, self._vs, self.tau_full
         p_prev = self._p_prev
@@ -178,12 +251,8 @@ class Simulator:
         for _ in range(n):
             dyn.update_kinematics()
             P = dyn.P
-            i = c.forces(P, p_prev)
-            while i >= 0:  # the grip fails this step: no force from it any more
-                pull = float(c.pull[i])
-                c.detach(i)
-                self._event("detached", limb=self.limbs[i], pull_N=round(pull, 6))
-                i = c.forces(P, p_prev)
+            if c.forces(P, p_prev) >= 0:
+                self._detach_over(P, p_prev)
             if bolted:
                 omega = dyn.gripper_velocities()[:, 3:]
                 for b in bolted:
@@ -233,7 +302,6 @@ class Simulator:
 
     def base_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Base position and orientation quaternion (x, y, z, w), world frame."""
-        import pinocchio as pin
         m = self.robot.base_placement(self.dyn.q)
         return m.translation.copy(), pin.Quaternion(m.rotation).coeffs().copy()
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-SIM_SECONDS = 2.0  # core, per repetition
-REPEATS = 5  # the core's best repetition counts (timeit's rule: others' load only slows)
+SIM_SECONDS = 0.5  # core, per repetition
+REPEATS = 20  # the best repetition counts (timeit's rule: other load only slows it)
 NODE_WALL_SECONDS = 5.0
 
 
