@@ -297,7 +297,9 @@ def test_the_inlined_step_equals_the_general_step(hubrobo):
         for _ in range(150):
             sim._step_general(10) if general else sim.step(10)
         runs.append((sim.q.copy(), sim.v.copy(), sim.forces.copy(), sim.events))
-    np.testing.assert_array_equal(runs[0][0], runs[1][0])
-    np.testing.assert_array_equal(runs[0][1], runs[1][1])
-    np.testing.assert_array_equal(runs[0][2], runs[1][2])
-    assert runs[0][3] == runs[1][3] and any(e["kind"] == "detached" for e in runs[0][3])
+    # the same up to rounding (the inlined PD sums its two terms as one product)
+    for a, b in zip(runs[0][:3], runs[1][:3]):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)
+    key = lambda events: [(e["t"], e["kind"], e.get("limb")) for e in events]  # noqa: E731
+    assert key(runs[0][3]) == key(runs[1][3])
+    assert any(e["kind"] == "detached" for e in runs[0][3])

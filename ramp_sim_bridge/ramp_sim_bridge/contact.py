@@ -57,6 +57,7 @@ class ContactSet:
         self._c = np.zeros((n, 3))
         self._ka = np.zeros((n, 3))
         self._hold = [np.inf] * n  # detachment threshold; inf = cannot detach
+        self.min_hold = np.inf
         self._tmp = np.zeros((n, 3))
         self._pull_dir = -self.normal
 
@@ -100,6 +101,7 @@ class ContactSet:
         self._c[i] = c if on else 0.0
         self._ka[i] = self.k * self.anchor[i] if on else 0.0
         self._hold[i] = self.holding_force if on and not self.bolted[i] else np.inf
+        self.min_hold = min(self._hold)  # one comparison tells whether any grip may fail
         if not on:
             self.force[i] = 0.0
             self.moment[i] = 0.0

@@ -126,7 +126,9 @@ class TrajectoryFollower:
                 coef[s, 2] = (3.0 * (p1 - p0) / h - 2.0 * v0 - v1) / h
                 coef[s, 3] = (2.0 * (p0 - p1) / h + v0 + v1) / (h * h)
         self._coef = coef
+        self._coef_list = list(coef)
         self._t0 = start + times[:-1] if k else np.array([start])
+        self._t0_list = self._t0.tolist()
         self._end = start + times[-1]
         self._last = pos[-1].copy()
         self._start = start
@@ -147,11 +149,12 @@ class TrajectoryFollower:
             self.v_des[:] = 0.0
             self.active = False
             return
-        t0 = self._t0
+        t0 = self._t0_list  # Python floats: cheaper to compare than numpy scalars
         s = self._seg
         if t < t0[s]:
             s = 0
-        while s + 1 < len(t0) and t >= t0[s + 1]:
+        last = len(t0) - 1
+        while s < last and t >= t0[s + 1]:
             s += 1
         self._seg = s
         x = t - t0[s]
@@ -160,7 +163,7 @@ class TrajectoryFollower:
         basis = self._basis
         basis[0, 1], basis[0, 2], basis[0, 3] = x, xx, xx * x
         basis[1, 2], basis[1, 3] = 2.0 * x, 3.0 * xx
-        np.matmul(basis, self._coef[s], out=self._qv)
+        np.matmul(basis, self._coef_list[s], out=self._qv)
 
 
 class PDTorque:

@@ -121,6 +121,15 @@ class Simulator:
         self.follower = TrajectoryFollower(self.dyn.q[self._qs])
         self.tau_full = np.zeros(robot.model.nv)
         self.controller.tau = self.tau_full[self._vs]  # the controller writes in place
+        # The inlined loop (HubRobo): no bolted limb, PD torque with one gain per kind. Its PD
+        # reads the joint velocities from row 1 of a (2, nv) buffer that holds v.
+        self._fast = (not BOLTED.get(robot.name) and self.control == "pd_torque"
+                      and np.ptp(self.controller.kp) == 0 and np.ptp(self.controller.kd) == 0)
+        buffer = np.zeros((2, model.nv))
+        buffer[1] = self.dyn.v
+        self.dyn.v = buffer[1]
+        self._pd_state = buffer[:, self._vs]
+        self._pd_error = np.zeros_like(self._pd_state)
         self.events: list[dict] = []
         self._bolted_idx = [i for i in range(len(self.limbs)) if self.contacts.bolted[i]]
         self.dyn.update_kinematics()
@@ -171,7 +180,7 @@ class Simulator:
     # --- stepping -------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
         """Advance n physics steps."""
-        if not self._bolted_idx and self.control == "pd_torque":
+        if self._fast:
             self._step_fast(n)
         else:
             self._step_general(n)
@@ -185,16 +194,17 @@ class Simulator:
         fk, ufp, aba, integrate = (pin.forwardKinematics, pin.updateFramePlacement, pin.aba,
                                    pin.integrate)
         mul, sub, add, matmul, dot = np.multiply, np.subtract, np.add, np.matmul, np.dot
-        H, P, R, pairs = dyn._H, dyn.P, dyn.R, dyn._pairs
+        H, P, R, pairs, p_prev = dyn._H, dyn.P, dyn.R, dyn._pairs, self._p_prev
         F, tmp, kc, cc, ka, pull = c.force, c._tmp, c._kc, c._c, c._ka, c.pull
         pull_dir, F_rows = c._pull_dir, c.force[:, None, :]
         RF, W, local, views = dyn._rf, dyn._wrench_local, dyn._local, dyn._fext_views
-        p_prev, qs, tau_full, v, dv, dt = self._p_prev, self._qs, self.tau_full, dyn.v, \
-            dyn._dv, self.dt
-        v_joints = v[self._vs]
-        kp, kd, lim, nlim, tau, t2 = (ctrl.kp, ctrl.kd, ctrl.limit, ctrl._neg_limit, ctrl.tau,
-                                      ctrl._tmp)
-        q_des, v_des = follower.q_des, follower.v_des
+        qs, tau_full, v, dv, dt = self._qs, self.tau_full, dyn.v, dyn._dv, self.dt
+        lim, nlim, tau = ctrl.limit, ctrl._neg_limit, ctrl.tau
+        # PD as one product: tau = [kp, kd] @ ([q_des; v_des] - [q; v]) on the joint rows;
+        # row 1 of dyn's velocity buffer is v itself, row 0 receives the joint positions.
+        gains = np.array([ctrl.kp[0], ctrl.kd[0]])
+        setpoint, state, error = follower._qv, self._pd_state, self._pd_error
+        q_row = state[0]
         wrench_rows = [(view, W[i, 0]) for i, view in enumerate(views)]
         q, steps = dyn.q, self.steps
         for _ in range(n):
@@ -206,22 +216,18 @@ class Simulator:
             sub(tmp, F, out=F)
             add(F, ka, out=F)
             dot(F, pull_dir, out=pull)
-            for pl, hold in zip(pull.tolist(), c._hold):
-                if pl > hold:
-                    dyn.q, self.steps, self.t = q, steps, steps * dt
-                    self._detach_over(P, p_prev)
-                    break
+            if max(pull.tolist()) > c.min_hold:
+                dyn.q, self.steps, self.t = q, steps, steps * dt
+                self._detach_over(P, p_prev)
             matmul(matmul(F_rows, R, out=RF), local, out=W)
             for view, row in wrench_rows:
                 view[:] = row
             p_prev[:] = P
             if follower.active:
                 follower.sample(steps * dt)
-            sub(q_des, q[qs], out=tau)
-            mul(tau, kp, out=tau)
-            sub(v_des, v_joints, out=t2)
-            mul(t2, kd, out=t2)
-            add(tau, t2, out=tau)
+            q_row[:] = q[qs]
+            sub(setpoint, state, out=error)
+            matmul(gains, error, out=tau)
             np.minimum(tau, lim, out=tau)
             np.maximum(tau, nlim, out=tau)
             a = aba(model, data, q, v, tau_full, fext)
