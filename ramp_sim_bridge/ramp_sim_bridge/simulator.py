@@ -195,7 +195,10 @@ class Simulator:
                                    pin.integrate)
         mul, sub, add, matmul, dot = np.multiply, np.subtract, np.add, np.matmul, np.dot
         H, P, R, pairs, p_prev = dyn._H, dyn.P, dyn.R, dyn._pairs, self._p_prev
-        F, tmp, kc, cc, ka, pull = c.force, c._tmp, c._kc, c._c, c._ka, c.pull
+        F, kc, cc, ka, pull = c.force, c._kc, c._c, c._ka, c.pull
+        # contact.forces regrouped: F = G - (k + c) P with G = k p0 + c p_prev, G prepared
+        # at the end of the previous step from that step's positions
+        G = ka + cc * p_prev
         pull_dir, F_rows = c._pull_dir, c.force[:, None, :]
         RF, W, local, views = dyn._rf, dyn._wrench_local, dyn._local, dyn._fext_views
         qs, tau_full, v, dv, dt = self._qs, self.tau_full, dyn.v, dyn._dv, self.dt
@@ -212,17 +215,17 @@ class Simulator:
             for f, i in pairs:
                 H[i] = ufp(model, data, f).homogeneous
             mul(P, kc, out=F)
-            mul(p_prev, cc, out=tmp)
-            sub(tmp, F, out=F)
-            add(F, ka, out=F)
+            sub(G, F, out=F)
             dot(F, pull_dir, out=pull)
             if max(pull.tolist()) > c.min_hold:
                 dyn.q, self.steps, self.t = q, steps, steps * dt
-                self._detach_over(P, p_prev)
+                self._detach_over()
+                G[~c.grasping] = 0.0
             matmul(matmul(F_rows, R, out=RF), local, out=W)
             for view, row in wrench_rows:
                 view[:] = row
-            p_prev[:] = P
+            mul(P, cc, out=G)
+            add(G, ka, out=G)
             if follower.active:
                 follower.sample(steps * dt)
             q_row[:] = q[qs]
@@ -237,16 +240,17 @@ class Simulator:
             q = integrate(model, q, dv)
             steps += 1
         dyn.q, self.steps, self.t = q, steps, steps * dt
+        p_prev[:] = P
 
-    def _detach_over(self, P, p_prev) -> None:
-        """Detach every gripper pulled beyond its holding force (in limb order), with events."""
+    def _detach_over(self) -> None:
+        """Detach every gripper whose pull of this step exceeds its holding force, in limb
+        order, with events: the grip fails this step, its force is gone (the limbs' forces
+        are independent, so one pass suffices)."""
         c = self.contacts
-        i = c.forces(P, p_prev)
-        while i >= 0:  # the grip fails this step: no force from it any more
-            pull = float(c.pull[i])
-            c.detach(i)
-            self._event("detached", limb=self.limbs[i], pull_N=round(pull, 6))
-            i = c.forces(P, p_prev)
+        for i, (pull, hold) in enumerate(zip(c.pull.tolist(), c._hold)):
+            if pull > hold:
+                c.detach(i)
+                self._event("detached", limb=self.limbs[i], pull_N=round(pull, 6))
 
     def _step_general(self, n: int) -> None:
         dyn, c, follower, ctrl = self.dyn, self.contacts, self.follower, self.controller
@@ -258,7 +262,7 @@ class Simulator:
             dyn.update_kinematics()
             P = dyn.P
             if c.forces(P, p_prev) >= 0:
-                self._detach_over(P, p_prev)
+                self._detach_over()
             if bolted:
                 omega = dyn.gripper_velocities()[:, 3:]
                 for b in bolted:
