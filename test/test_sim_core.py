@@ -303,3 +303,20 @@ def test_the_inlined_step_equals_the_general_step(hubrobo):
     key = lambda events: [(e["t"], e["kind"], e.get("limb")) for e in events]  # noqa: E731
     assert key(runs[0][3]) == key(runs[1][3])
     assert any(e["kind"] == "detached" for e in runs[0][3])
+
+
+def test_sampling_a_block_equals_sampling_step_by_step():
+    traj = make_trajectory(["a", "b"], ["a", "b"], [0.3, 0.7, 1.0],
+                           [[1.0, -1.0], [0.5, 0.0], [0.0, 2.0]],
+                           [[1.0, 0.0], [-0.5, 1.0], [0.0, 0.0]], start=0.2)
+    one, block = TrajectoryFollower(np.zeros(2)), TrajectoryFollower(np.zeros(2))
+    for f in (one, block):
+        f.accept(traj, now=0.0, q_now=np.array([0.1, 0.2]), v_now=np.zeros(2))
+    times = np.arange(0, 1500) * 1e-3  # before the start, through every segment, after the end
+    expected = []
+    for t in times:
+        one.sample(t)
+        expected.append(np.array([one.q_des, one.v_des]))
+    np.testing.assert_allclose(block.sample_many(times), expected, rtol=1e-12, atol=1e-12)
+    assert not block.active and not one.active
+    np.testing.assert_array_equal(block.q_des, one.q_des)

@@ -166,6 +166,37 @@ class TrajectoryFollower:
         np.matmul(basis, self._coef_list[s], out=self._qv)
 
 
+    def sample_many(self, times: np.ndarray) -> np.ndarray:
+        """Setpoints at increasing ``times`` as an (len, 2, n) array of (q_des, v_des), the
+        same as calling ``sample`` at each time in turn (which it also leaves behind)."""
+        times = np.asarray(times, dtype=float)
+        out = np.empty((len(times), 2, self._qv.shape[1]))
+        out[:] = self._qv  # inactive, or before the start: hold
+        if self.active and len(times):
+            t0 = self._t0
+            run = (times >= self._start) & (times < self._end)
+            if run.any():
+                tr = times[run]
+                seg = np.clip(np.searchsorted(t0, tr, side="right") - 1, 0, len(t0) - 1)
+                x = tr - t0[seg]
+                xx = x * x
+                basis = np.zeros((len(tr), 2, 4))
+                basis[:, 0, 0] = 1.0
+                basis[:, 0, 1], basis[:, 0, 2], basis[:, 0, 3] = x, xx, xx * x
+                basis[:, 1, 1] = 1.0
+                basis[:, 1, 2], basis[:, 1, 3] = 2.0 * x, 3.0 * xx
+                out[run] = np.matmul(basis, self._coef[seg])
+                self._seg = int(seg[-1])
+            done = times >= self._end
+            if done.any():
+                out[done, 0] = self._last
+                out[done, 1] = 0.0
+                self.active = False
+        if len(times):
+            self._qv[:] = out[-1]
+        return out
+
+
 class PDTorque:
     """tau = clip(kp (q_des - q) + kd (v_des - v), -limit, limit), per joint."""
 

@@ -185,7 +185,16 @@ class Simulator:
         else:
             self._step_general(n)
 
-    def _step_fast(self, n: int) -> None:
+    def _step_fast(self, n: int, block: int = 1000) -> None:
+        """Blocks of ``_step_block``: their setpoints are sampled at once (commands only
+        change between calls, so the setpoints of a block are known when it starts)."""
+        while n > 0:
+            k = min(n, block)
+            times = (self.steps + np.arange(k)) * self.dt
+            self._step_block(k, self.follower.sample_many(times))
+            n -= k
+
+    def _step_block(self, n: int, setpoints: np.ndarray) -> None:
         """``_step_general`` for robots without bolted limbs under PD torque control, with the
         module calls inlined: the same operations in the same order, on the same buffers
         (the per-step Python overhead is what limits the real-time factor)."""
@@ -206,11 +215,11 @@ class Simulator:
         # PD as one product: tau = [kp, kd] @ ([q_des; v_des] - [q; v]) on the joint rows;
         # row 1 of dyn's velocity buffer is v itself, row 0 receives the joint positions.
         gains = np.array([ctrl.kp[0], ctrl.kd[0]])
-        setpoint, state, error = follower._qv, self._pd_state, self._pd_error
+        state, error = self._pd_state, self._pd_error
         q_row = state[0]
         wrench_rows = [(view, W[i, 0]) for i, view in enumerate(views)]
         q, steps = dyn.q, self.steps
-        for _ in range(n):
+        for j in range(n):
             fk(model, data, q)
             for f, i in pairs:
                 H[i] = ufp(model, data, f).homogeneous
@@ -226,10 +235,8 @@ class Simulator:
                 view[:] = row
             mul(P, cc, out=G)
             add(G, ka, out=G)
-            if follower.active:
-                follower.sample(steps * dt)
             q_row[:] = q[qs]
-            sub(setpoint, state, out=error)
+            sub(setpoints[j], state, out=error)
             matmul(gains, error, out=tau)
             np.minimum(tau, lim, out=tau)
             np.maximum(tau, nlim, out=tau)
