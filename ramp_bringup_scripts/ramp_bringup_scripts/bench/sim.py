@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-SIM_SECONDS = 0.5  # core, per repetition
-REPEATS = 20  # the best repetition counts (timeit's rule: other load only slows it)
+SIM_SECONDS = 0.25  # core, per repetition
+REPEATS = 40  # the best repetition counts (timeit's rule: other load only slows it)
 NODE_WALL_SECONDS = 5.0
 
 
