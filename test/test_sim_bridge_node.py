@@ -2,7 +2,6 @@
 a test node publishes a trajectory and sees joint_states follow it and wrenches come out;
 bad trajectories give error events while the robot holds; bad parameters stop it at start."""
 import math
-import os
 import signal
 import subprocess
 import time

@@ -35,7 +35,8 @@ def test_contact_force_follows_the_spring_damper_law(hubrobo):
         v_before = sim.v.copy()
         sim.step()
         pts = gripper_points(hubrobo, q_before)
-        expected = -p.contact_stiffness * (pts - anchors) - p.contact_damping * (pts - prev) / sim.dt
+        expected = (-p.contact_stiffness * (pts - anchors)
+                    - p.contact_damping * (pts - prev) / sim.dt)
         np.testing.assert_allclose(sim.forces, expected, atol=1e-9)
         # the damper's velocity is the gripper velocity to O(dt) (from the second step: the
         # kick set v without a motion behind it)

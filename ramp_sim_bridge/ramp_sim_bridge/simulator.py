@@ -7,7 +7,7 @@ Time is simulation time in seconds from 0. ``step(n)`` advances n physics steps;
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 import pinocchio as pin
@@ -43,7 +43,6 @@ class SimParams:
     torsional_stiffness: float = 50.0     # N m/rad, bolted limb only
     torsional_damping: float = 0.5        # N m s/rad, bolted limb only
     initial_grasp: bool = True            # start with every gripper grasping at the stance
-    extra: dict = field(default_factory=dict)
 
     @classmethod
     def for_robot(cls, robot: str, **overrides) -> "SimParams":
