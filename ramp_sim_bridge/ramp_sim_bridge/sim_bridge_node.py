@@ -203,6 +203,11 @@ class SimBridge(Node):
         except Exception as exc:  # report, never die silently
             if rclpy.ok(context=self.context):
                 self.get_logger().error(f"physics thread failed: {exc!r}")
+                try:
+                    self.pub_events.publish(cv.event(self.sim.t, "error", what="physics stopped",
+                                                     reason=repr(exc)))
+                except Exception:  # noqa: BLE001 - shutting down: nothing left to tell
+                    pass
 
     def _publish_streams(self) -> None:
         """Clock, joint_states, odom and wrenches of this instant. The messages are built once
