@@ -4,6 +4,7 @@ bad trajectories give error events while the robot holds; bad parameters stop it
 import math
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -24,13 +25,25 @@ from std_msgs.msg import Bool, String, UInt8
 from trajectory_msgs.msg import JointTrajectory
 
 LIMBS = ("lf", "lh", "rh", "rf")
-EXE = Path(get_package_prefix("ramp_sim_bridge")) / "lib" / "ramp_sim_bridge" / "sim_bridge"
+
+
+def _executable() -> Path:
+    """Where `ros2 run ramp_sim_bridge sim_bridge` finds it (this prefix without ament)."""
+    try:
+        prefix = Path(get_package_prefix("ramp_sim_bridge"))
+    except (LookupError, OSError, ValueError):
+        prefix = Path(sys.prefix)
+    return prefix / "lib" / "ramp_sim_bridge" / "sim_bridge"
+
+
+EXE = _executable()
 
 
 class Probe:
     """A test node that keeps the latest message of every sim_bridge topic."""
 
-    def __init__(self, context):
+    def __init__(self, context, proc=None):
+        self.proc = proc
         self.node = Node("probe", context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
@@ -65,6 +78,9 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
             if condition():
                 return
+            if self.proc is not None and self.proc.poll() is not None:
+                raise AssertionError(f"sim_bridge exited ({self.proc.returncode}) while "
+                                     f"waiting for {what}: {self.proc.log.read_text()[-3000:]}")
         raise AssertionError(f"timed out waiting for {what}; events {self.events}")
 
     def wait_for_subscribers(self, publisher):
@@ -76,13 +92,17 @@ class Probe:
 
 
 @pytest.fixture(scope="module")
-def bridge():
-    proc = subprocess.Popen([str(EXE), "--ros-args", "-p", "robot:=hubrobo",
+def bridge(tmp_path_factory):
+    log = tmp_path_factory.mktemp("sim_bridge") / "log.txt"
+    log_file = log.open("w")  # a file, not a pipe: the node never blocks on its output
+    # the launcher under this interpreter: what its shebang resolves to in a sourced shell
+    proc = subprocess.Popen([sys.executable, str(EXE), "--ros-args", "-p", "robot:=hubrobo",
                              "-p", "real_time_factor:=0.0", "-p", "publish_rate:=50.0"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=log_file, stderr=subprocess.STDOUT)
+    proc.log = log
     context = rclpy.Context()
     rclpy.init(context=context)
-    probe = Probe(context)
+    probe = Probe(context, proc)
     try:
         yield probe
     finally:
@@ -90,11 +110,12 @@ def bridge():
         rclpy.shutdown(context=context)
         proc.send_signal(signal.SIGINT)
         try:
-            out, _ = proc.communicate(timeout=20)
+            proc.wait(timeout=20)
         except subprocess.TimeoutExpired:
             proc.kill()
-            out, _ = proc.communicate()
-        assert proc.returncode == 0, out[-3000:]
+            proc.wait()
+        log_file.close()
+        assert proc.returncode == 0, log.read_text()[-3000:]
 
 
 def test_latched_description_and_gripper_states(bridge):
@@ -162,7 +183,7 @@ def test_joint_states_follow_a_trajectory_and_bad_ones_are_rejected(bridge):
 @pytest.mark.parametrize("override,needle", [("contact_stiffness:=-5.0", "contact_stiffness"),
                                              ("robot:=spider", "spider")])
 def test_bad_parameters_stop_the_node_at_start(override, needle):
-    out = subprocess.run([str(EXE), "--ros-args", "-p", override], capture_output=True,
+    out = subprocess.run([sys.executable, str(EXE), "--ros-args", "-p", override], capture_output=True,
                          text=True, timeout=120)
     assert out.returncode != 0
     assert needle in out.stderr + out.stdout
