@@ -250,6 +250,12 @@ def test_bad_parameters_are_refused_by_name(field, value):
         SimParams(**{field: value}).validate()
 
 
+def test_a_step_too_long_for_the_contact_spring_is_refused(hubrobo):
+    with pytest.raises(ValueError, match="raise physics_rate above"):
+        Simulator(hubrobo, SimParams(contact_stiffness=1e6))
+    Simulator(hubrobo, SimParams(contact_stiffness=1e6, physics_rate=5000.0))  # fine
+
+
 def test_follower_interpolates_like_jtc():
     f = TrajectoryFollower(np.zeros(1))
     traj = make_trajectory(["j"], ["j"], [1.0, 2.0], [[1.0], [0.0]], [[1.0], [0.0]], start=0.0)

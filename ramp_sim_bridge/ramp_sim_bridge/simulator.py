@@ -78,6 +78,20 @@ class SimParams:
         return self
 
 
+def _check_step(robot: Robot, p: SimParams, dt: float) -> None:
+    """Refuse a physics step too long for the contact spring: symplectic Euler is stable for
+    dt * omega < 2, omega = sqrt(k / m); m is taken as the lightest limb body, a lower bound
+    of the effective mass at a gripper on these robots."""
+    m = min(robot.model.inertias[j].mass for lb in robot.limbs.values() for j in lb.joint_ids)
+    omega_dt = dt * math.sqrt(p.contact_stiffness / m)
+    if omega_dt >= 2.0:
+        raise ValueError(
+            f"contact_stiffness = {p.contact_stiffness:g} N/m is too stiff for physics_rate = "
+            f"{p.physics_rate:g} Hz (dt sqrt(k/m) = {omega_dt:.2f} >= 2 with m = {m:g} kg, the "
+            f"lightest limb body): raise physics_rate above "
+            f"{math.sqrt(p.contact_stiffness / m) / 2.0:.0f} Hz")
+
+
 class Simulator:
     """One emulated robot. Public state: ``t``, ``q``, ``v`` (Pinocchio layout), gripper
     ``states``, ``forces`` / ``moments`` (what the surface applies on the robot at each
@@ -89,6 +103,7 @@ class Simulator:
         self.params = (params or SimParams.for_robot(robot.name)).validate()
         p = self.params
         self.dt = 1.0 / p.physics_rate
+        _check_step(robot, p, self.dt)
         self.t = 0.0
         self.steps = 0
         self.dyn = FloatingDynamics(robot, robot.stance_q() if q0 is None else q0, p.gravity)
