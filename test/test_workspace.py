@@ -14,8 +14,11 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("ramp_msgs_py", "ramp_planner", "ramp_sim_bridge", "ramp_bringup_scripts")
 # package -> executables `ros2 run` must find (they arrive with the issues that build them)
-EXECUTABLES = {"ramp_planner": ("describe",),
+EXECUTABLES = {"ramp_planner": ("describe",), "ramp_sim_bridge": ("sim_bridge",),
                "ramp_bringup_scripts": ("record", "replay", "report")}
+# the command-line tools among them answer --help (nodes are run by their own tests over DDS)
+TOOLS = (("ramp_planner", "describe"), ("ramp_bringup_scripts", "record"),
+         ("ramp_bringup_scripts", "replay"), ("ramp_bringup_scripts", "report"))
 
 
 def ros2_run_path(package: str, executable: str) -> Path:
@@ -47,7 +50,12 @@ def test_declared_package_dependencies_resolve(package):
 def test_ros2_run_finds_the_executable(package, executable):
     path = ros2_run_path(package, executable)
     assert path.is_file() and os.access(path, os.X_OK), path
-    out = subprocess.run([str(path), "--help"], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize("package,executable", TOOLS)
+def test_tools_answer_help(package, executable):
+    out = subprocess.run([str(ros2_run_path(package, executable)), "--help"],
+                         capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and "usage" in out.stdout.lower(), out.stderr
 
 
@@ -59,6 +67,12 @@ def test_ros2_run_runs_describe():
     described = json.loads(out.stdout)
     assert described["robot"] == "hubrobo"
     assert set(described["limbs"]) == {"lf", "lh", "rh", "rf"}
+
+
+@pytest.mark.parametrize("script", ["ramp-describe", "ramp-sim-bridge"])
+def test_console_scripts_for_pip_users_exist(script):
+    exe = Path(sys.prefix) / "bin" / script
+    assert exe.is_file() and os.access(exe, os.X_OK), exe
 
 
 def test_console_script_for_pip_users():
