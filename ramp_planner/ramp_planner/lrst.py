@@ -1,0 +1,288 @@
+"""Low-Reaction Swing Trajectory (LRST), the paper's eq. (2)-(4), solved by CasADi + IPOPT.
+
+The swing is the 7th-order Bezier of eq. (2) with a0 = a1 = a2 = start and a5 = a6 = a7 = goal;
+a3 and a4 are free. At samples t_k = k dt (k = 0..N, dt = T / N, N = round(T / 0.01)) the cost
+of eq. (3)-(4), with the lab's split of k1 into linear and angular weights, is
+
+    J = w_lin max_k |dL_lin/dt| + w_ang max_k |dL_ang/dt| + w_hmax |h - max_k z_k|
+        + w_hmean |h - mean_k z_k|,
+
+L the swing limb's centroidal momentum with the base held still (symbolic.py) and z the
+gripper height along the surface normal above the start point; the joints stay inside their
+limits at every sample. For the planar limb, a3 and a4 keep the mean gripper angle of the
+ends, so only their x, y are free. dL/dt is exact: joint velocities and accelerations follow the IK by
+forward-mode AD along the Bezier's velocity and acceleration. The max and abs terms become a
+smooth epigraph: s_lin^2 >= |dL_lin/dt_k|^2 and s_ang^2 >= |dL_ang/dt_k|^2 at every sample,
+e >= +-(h - z) for the abs terms, and max_k z_k as the curve's height z(s*) at a free
+parameter s* with z(s*) >= z_k for all k (so z(s*) lies between the sampled and the true
+maximum of the polynomial, a few micrometres apart at dt = 0.01 s).
+
+One IPOPT problem is built per (robot, limb, N, reference branch) and cached; a solve only
+changes its parameters (start, goal, height, period, base pose, weights).
+"""
+from __future__ import annotations
+
+import time
+import warnings
+import weakref
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import bezier
+from . import kinematics as K
+from .robots import Robot
+from .swing import BezierSwing, ViaPointSwing, baseline_swing, check_swing_inputs
+from .symbolic import SymbolicLimb, base_pose, rest_mass_moment
+
+SAMPLE_DT = 0.01  # s, the lab's cost sampling
+_LIMIT_MARGIN = 1e-6  # rad kept inside the joint limits, so IPOPT's tolerance never crosses them
+_REACH_MARGIN = 1e-4  # the elbow cosine stays inside [-1, 1] by this: no stretched singularity
+
+
+@dataclass(frozen=True)
+class LrstWeights:
+    """Weights of eq. (3)-(4); the lab's stack uses 1, 1, 15, 15."""
+
+    lin: float = 1.0
+    ang: float = 1.0
+    h_max: float = 15.0
+    h_mean: float = 15.0
+
+    def vector(self) -> np.ndarray:
+        w = np.array([self.lin, self.ang, self.h_max, self.h_mean], dtype=float)
+        if np.any(~np.isfinite(w)) or np.any(w < 0):
+            raise ValueError(f"LRST weights must be finite and >= 0, got {w.tolist()}")
+        return w
+
+
+@dataclass
+class LrstResult:
+    """An LRST solve: the swing (the baseline on failure), IPOPT's status and the timing."""
+
+    swing: BezierSwing | ViaPointSwing
+    success: bool
+    status: str
+    solve_time_s: float
+    iterations: int
+    cost: float  # score_swing's total of the returned swing
+
+
+def n_samples(period: float, dt: float = SAMPLE_DT) -> int:
+    """Number of sampling intervals N of a swing: period / dt, at least 4."""
+    return max(4, int(round(bezier.check_period(period) / dt)))
+
+
+def sample_function(sym: SymbolicLimb) -> ca.Function:
+    """f(x, xd, xdd, R_b, p_b, rest) -> (dL/dt, phi, c) at one sample: the gripper's world
+    task position, velocity and acceleration in; the exact swing momentum rate, the joint
+    angles and the elbow cosine out."""
+    x, xd, xdd = ca.SX.sym("x", 3), ca.SX.sym("xd", 3), ca.SX.sym("xdd", 3)
+    rot, pos, rest = ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("rest", 3)
+    phi, c = sym.ik(rot, pos, x)
+    phid = ca.jtimes(phi, x, xd)
+    phidd = ca.jtimes(phid, x, xd) + ca.jtimes(phi, x, xdd)
+    # L depends on (phi, phid); its time derivative along (phid, phidd).
+    ph, phd = ca.SX.sym("ph", 3), ca.SX.sym("phd", 3)
+    mom = sym.momentum(rot, pos, rest, ph, phd)
+    ldot = ca.jtimes(mom, ca.vertcat(ph, phd), ca.vertcat(phid, phidd))
+    ldot = ca.substitute(ldot, ca.vertcat(ph, phd), ca.vertcat(phi, phid))
+    return ca.Function("lrst_sample", [x, xd, xdd, rot, pos, rest], [ldot, phi, c],
+                       ["x", "xd", "xdd", "R", "p", "rest"], ["ldot", "phi", "c"])
+
+
+def _split_rows(robot: Robot) -> tuple[list[int], list[int]]:
+    """Indices of the linear and angular rows of a momentum in robot.rows."""
+    rows = list(robot.rows)
+    return [i for i, r in enumerate(rows) if r < 3], [i for i, r in enumerate(rows) if r >= 3]
+
+
+class LrstProblem:
+    """The cached IPOPT problem of one (robot, limb, N)."""
+
+    def __init__(self, robot: Robot, limb: str, n: int, q_ref: np.ndarray | None = None):
+        self.robot, self.limb, self.n = robot, limb, n
+        self.sym = SymbolicLimb(robot, limb, q_ref)
+        self.sample = sample_function(self.sym)
+        lb = robot.limbs[limb]
+        s = np.arange(n + 1) / n
+        b0, b1, b2 = (bezier.bernstein(bezier.LRST_DEGREE, s, k) for k in (0, 1, 2))
+        self.normal = robot.surface_normal
+        lin, ang = _split_rows(robot)
+
+        a3, a4, s_star = ca.SX.sym("a3", 3), ca.SX.sym("a4", 3), ca.SX.sym("s_star")
+        eps = ca.SX.sym("eps", 4)  # s_lin, s_ang, e_max, e_mean
+        start, goal = ca.SX.sym("start", 3), ca.SX.sym("goal", 3)
+        h, period = ca.SX.sym("h"), ca.SX.sym("T")
+        rot, pos, rest = ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("rest", 3)
+        w = ca.SX.sym("w", 4)
+        ctrl = bezier.lrst_control_points(start.T, goal.T, a3.T, a4.T)  # 8 x 3
+        xs = (ca.DM(b0) @ ctrl).T
+        xds = (ca.DM(b1) @ ctrl).T / period
+        xdds = (ca.DM(b2) @ ctrl).T / period ** 2
+        fmap = self.sample.map(n + 1)
+        ldot, phi, c = fmap(xs, xds, xdds, ca.repmat(rot, 1, n + 1), ca.repmat(pos, 1, n + 1),
+                            ca.repmat(rest, 1, n + 1))
+        normal = ca.DM(self.normal)
+        z = ((xs - ca.repmat(start, 1, n + 1)).T @ normal).T  # 1 x (N+1), linear in a3, a4
+        basis_star = ca.vertcat(*[bezier_comb(7, i) * s_star ** i * (1 - s_star) ** (7 - i)
+                                  for i in range(8)]).T
+        z_star = ((basis_star @ ctrl).T - start).T @ normal
+        z_mean = ca.sum2(z) / (n + 1)
+        g_lin = ca.sum1(ldot[lin, :] ** 2) - eps[0] ** 2
+        g_ang = ca.sum1(ldot[ang, :] ** 2) - eps[1] ** 2
+        g = [g_lin.T, g_ang.T, (z - z_star).T,
+             ca.vertcat(h - z_star - eps[2], z_star - h - eps[2],
+                        h - z_mean - eps[3], z_mean - h - eps[3]),
+             ca.reshape(phi, -1, 1), c.T]
+        inf = np.inf
+        lo_phi = np.tile(lb.lower + _LIMIT_MARGIN, n + 1)
+        hi_phi = np.tile(lb.upper - _LIMIT_MARGIN, n + 1)
+        self.lbg = np.concatenate([np.full(3 * (n + 1) + 4, -inf), lo_phi,
+                                   np.full(n + 1, -1 + _REACH_MARGIN)])
+        self.ubg = np.concatenate([np.zeros(3 * (n + 1) + 4), hi_phi,
+                                   np.full(n + 1, 1 - _REACH_MARGIN)])
+        x = ca.vertcat(a3, a4, s_star, eps)
+        p = ca.vertcat(start, goal, h, period, ca.reshape(rot, -1, 1), pos, rest, w)
+        f = ca.dot(w, eps)
+        self.lbx = np.concatenate([np.full(6, -inf), [0.0], np.zeros(4)])
+        self.ubx = np.concatenate([np.full(6, inf), [1.0], np.full(4, inf)])
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.max_iter": 300, "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6,
+                "ipopt.acceptable_iter": 5,
+                # L-BFGS: the exact Hessian of 2 x (N+1) epigraph rows costs more than the
+                # iterations it saves; the gradients and Jacobians stay exact.
+                "ipopt.hessian_approximation": "limited-memory",
+                "expand": True, "error_on_fail": False}
+        self.solver = ca.nlpsol("lrst", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)},
+                                opts)
+        self.profile = ca.Function("profile", [x, p], [ldot, phi, c, z])
+
+    def params(self, start, goal, height, period, q, weights: LrstWeights) -> np.ndarray:
+        rot, pos = base_pose(self.robot, q)
+        return np.concatenate([start, goal, [height, period], rot.reshape(-1, order="F"), pos,
+                               rest_mass_moment(self.robot, q, self.limb), weights.vector()])
+
+    def solve(self, start, goal, height, period, q, weights: LrstWeights):
+        """(a3, a4, IPOPT stats, wall time) from the lab's initial guess."""
+        p = self.params(start, goal, height, period, q, weights)
+        a3, a4 = bezier.lrst_initial_guess(start, goal, height, self.normal)
+        x0 = np.concatenate([a3, a4, [0.5], np.zeros(4)])
+        ldot, _, _, z = (np.array(v) for v in self.profile(x0, p))
+        lin, ang = _split_rows(self.robot)
+        x0[7:] = [np.sqrt((ldot[lin] ** 2).sum(0).max()) * 1.01 + 1e-9,
+                  np.sqrt((ldot[ang] ** 2).sum(0).max()) * 1.01 + 1e-9,
+                  abs(height - z.max()) + 1e-9, abs(height - z.mean()) + 1e-9]
+        x0[6] = float(np.argmax(z)) / self.n
+        lbx, ubx = self.lbx.copy(), self.ubx.copy()
+        if self.robot.root != "free_flyer":
+            # The planar gripper keeps the angle of its ends (pointing at the wall): an angle
+            # free in a3, a4 only adds a badly scaled valley (radians vs metres).
+            lbx[[2, 5]] = ubx[[2, 5]] = x0[[2, 5]]
+        tic = time.perf_counter()
+        sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+        elapsed = time.perf_counter() - tic
+        x = np.array(sol["x"]).reshape(-1)
+        return x[:3], x[3:6], self.solver.stats(), elapsed
+
+
+def bezier_comb(n: int, i: int) -> float:
+    from math import comb
+    return float(comb(n, i))
+
+
+_CACHE: "weakref.WeakKeyDictionary[Robot, dict]" = weakref.WeakKeyDictionary()
+
+
+def lrst_problem(robot: Robot, limb: str, n: int) -> LrstProblem:
+    """The cached LRST problem of (robot, limb, N) on the stance's IK branch."""
+    per_robot = _CACHE.setdefault(robot, {})
+    key = (limb, n)
+    if key not in per_robot:
+        per_robot[key] = LrstProblem(robot, limb, n)
+    return per_robot[key]
+
+
+def _check_limb(robot: Robot, limb: str) -> None:
+    if limb not in robot.limbs:
+        raise ValueError(f"{robot.name} has no limb {limb!r}; limbs: {', '.join(robot.limbs)}")
+
+
+def check_footholds(robot: Robot, q: np.ndarray, limb: str, start, goal) -> None:
+    """Raise kinematics.IKError (a ValueError) naming the point if start or goal is out of
+    the limb's reach or joint limits with the base where q has it."""
+    for name, point in (("start", start), ("goal", goal)):
+        try:
+            K.limb_ik_world(robot, q, limb, point)
+        except K.IKError as exc:
+            raise type(exc)(f"swing {name} of limb {limb!r}: {exc}") from None
+
+
+def score_swing(robot: Robot, q: np.ndarray, limb: str, swing, height: float,
+                weights: LrstWeights = LrstWeights(), dt: float = SAMPLE_DT) -> dict:
+    """The LRST cost of ANY swing (BezierSwing or ViaPointSwing), on the same samples and
+    with the same exact dL/dt: its terms, total, joint angles and limit margin."""
+    _check_limb(robot, limb)
+    q = robot.check_configuration(q)
+    n = n_samples(swing.period, dt)
+    t = np.arange(n + 1) * swing.period / n
+    x, xd, xdd = (swing.sample(t, k) for k in (0, 1, 2))
+    problem = lrst_problem(robot, limb, n)
+    rot, pos = base_pose(robot, q)
+    rest = rest_mass_moment(robot, q, limb)
+    fmap = problem.sample.map(n + 1)
+    ldot, phi, c = (np.array(v) for v in fmap(x.T, xd.T, xdd.T, np.tile(rot, (1, n + 1)),
+                                              np.tile(pos[:, None], (1, n + 1)),
+                                              np.tile(rest[:, None], (1, n + 1))))
+    lin, ang = _split_rows(robot)
+    z = (x - x[0]) @ robot.surface_normal
+    terms = {"max_dl_lin": float(np.sqrt((ldot[lin] ** 2).sum(0)).max()),
+             "max_dl_ang": float(np.sqrt((ldot[ang] ** 2).sum(0)).max()),
+             "h_max_err": float(abs(height - z.max())),
+             "h_mean_err": float(abs(height - z.mean()))}
+    w = weights.vector()
+    lb = robot.limbs[limb]
+    finite = bool(np.all(np.isfinite(ldot)) and np.all(np.isfinite(phi)))
+    margin = float(np.min(np.minimum(phi.T - lb.lower, lb.upper - phi.T))) if finite else -np.inf
+    total = float(w @ np.array(list(terms.values())))
+    return {**terms, "cost": total if finite else np.inf, "ldot": ldot.T, "phi": phi.T,
+            "z": z, "t": t, "limit_margin": margin, "reachable": bool(np.all(np.abs(c) <= 1))}
+
+
+def lrst_swing(robot: Robot, q: np.ndarray, limb: str, goal, height: float, period: float,
+               weights: LrstWeights = LrstWeights(), start=None, dt: float = SAMPLE_DT
+               ) -> LrstResult:
+    """LRST of ``limb`` from its gripper in configuration q (or ``start``) to ``goal`` (world
+    task coordinates), ``height`` above the start along the surface normal, over ``period``
+    seconds, the rest of the robot held at q. On an IPOPT failure, a NaN or a joint-limit
+    violation it falls back to the baseline swing with a warning; if the baseline is not
+    admissible either, it raises ValueError."""
+    _check_limb(robot, limb)
+    q = robot.check_configuration(q)
+    if start is None:
+        start = K.gripper_tasks(robot, q)[limb]
+    start, goal, height, period, normal = check_swing_inputs(start, goal, height, period,
+                                                             robot.surface_normal)
+    check_footholds(robot, q, limb, start, goal)
+    n = n_samples(period, dt)
+    problem = lrst_problem(robot, limb, n)
+    a3, a4, stats, elapsed = problem.solve(start, goal, height, period, q, weights)
+    status = str(stats.get("return_status", "unknown"))
+    ok = bool(stats.get("success", False)) and np.all(np.isfinite(np.r_[a3, a4]))
+    iters = int(stats.get("iter_count", -1))
+    if ok:
+        curve = BezierSwing(bezier.lrst_control_points(start, goal, a3, a4), period)
+        score = score_swing(robot, q, limb, curve, height, weights, dt)
+        if np.isfinite(score["cost"]) and score["limit_margin"] >= 0 and score["reachable"]:
+            return LrstResult(curve, True, status, elapsed, iters, score["cost"])
+        status += " (rejected: NaN or joint limit)"
+    warnings.warn(f"LRST of {robot.name} limb {limb!r} failed ({status}); "
+                  "falling back to the baseline swing", RuntimeWarning, stacklevel=2)
+    fallback = baseline_swing(start, goal, height, period, normal)
+    score = score_swing(robot, q, limb, fallback, height, weights, dt)
+    if not (np.isfinite(score["cost"]) and score["limit_margin"] >= 0 and score["reachable"]):
+        raise ValueError(f"{robot.name} limb {limb!r}: neither LRST nor the baseline swing "
+                         f"from {np.round(start, 4).tolist()} to {np.round(goal, 4).tolist()} "
+                         f"at height {height} stays inside the joint limits")
+    return LrstResult(fallback, False, status, elapsed, iters, score["cost"])

@@ -1,0 +1,88 @@
+"""LRST (eq. 2-4) on HubRobo's crawl-gait swing: lower reactions than the baseline, step
+height reached, joint limits kept, exact dL/dt equal to finite differences of Pinocchio's
+momentum, clear errors and a safe fallback."""
+import warnings
+
+import numpy as np
+import pytest
+
+from ramp_planner import kinematics as K
+from ramp_planner import lrst
+from ramp_planner import momentum as M
+from ramp_planner.swing import ViaPointSwing, baseline_swing
+
+STRIDE, HEIGHT, PERIOD = 0.08, 0.04, 1.5
+
+
+@pytest.fixture(scope="module")
+def case(hubrobo):
+    q = hubrobo.stance_q()
+    start = K.gripper_tasks(hubrobo, q)["lh"] + np.array([0, 0, 0.01])  # after the lift
+    goal = start + np.array([STRIDE, 0, 0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a fallback would fail the test
+        result = lrst.lrst_swing(hubrobo, q, "lh", goal, HEIGHT, PERIOD, start=start)
+    return q, start, goal, result
+
+
+def test_lrst_lowers_the_reaction_of_the_baseline(hubrobo, case):
+    q, start, goal, result = case
+    assert result.success and result.status == "Solve_Succeeded" and result.solve_time_s > 0
+    curve = result.swing
+    assert np.allclose(curve.sample([0.0])[0], start) and np.allclose(curve.sample([PERIOD])[0], goal)
+    assert np.allclose(curve.sample([0.0, PERIOD], 1), 0, atol=1e-12)
+    ours = lrst.score_swing(hubrobo, q, "lh", curve, HEIGHT)
+    base = lrst.score_swing(hubrobo, q, "lh", baseline_swing(start, goal, HEIGHT, PERIOD,
+                                                              hubrobo.surface_normal), HEIGHT)
+    assert ours["max_dl_lin"] < 0.9 * base["max_dl_lin"]
+    assert ours["cost"] < base["cost"]
+    assert abs(ours["z"].max() - HEIGHT) < 1e-4  # reaches the step height
+    assert ours["limit_margin"] >= 0 and ours["reachable"]
+    # Joint limits hold on a grid 10x finer than the optimiser's, by the numeric IK.
+    for t in np.linspace(0, PERIOD, 1501):
+        K.limb_ik_world(hubrobo, q, "lh", curve.sample([t])[0])  # raises outside the limits
+
+
+def test_exact_momentum_rate_equals_finite_differences_of_pinocchio(hubrobo, case):
+    """dL/dt of the optimiser's samples against a route that shares none of its code:
+    numeric IK, Pinocchio's H_bm, central differences in time."""
+    q, _, _, result = case
+    score = lrst.score_swing(hubrobo, q, "lh", result.swing, HEIGHT)
+
+    def momentum_at(t, h=1e-5):
+        phis = [K.limb_ik_world(hubrobo, q, "lh", result.swing.sample([s])[0]) for s in (t - h, t + h)]
+        phi = K.limb_ik_world(hubrobo, q, "lh", result.swing.sample([t])[0])
+        qq = hubrobo.set_joint_positions(q, "lh", phi)
+        return M.momentum_matrices(hubrobo, qq)[1]["lh"] @ ((phis[1] - phis[0]) / (2 * h))
+
+    for k in (20, 55, 75, 110, 140):
+        t = score["t"][k]
+        h = 1e-4
+        fd = (momentum_at(t + h) - momentum_at(t - h)) / (2 * h)
+        assert np.allclose(score["ldot"][k], fd, atol=2e-5 * max(1.0, np.abs(fd).max()))
+
+
+def test_lrst_bad_parameters(hubrobo):
+    q = hubrobo.stance_q()
+    start = K.gripper_tasks(hubrobo, q)["lh"]
+    with pytest.raises(ValueError, match="period"):
+        lrst.lrst_swing(hubrobo, q, "lh", start + [0.08, 0, 0], HEIGHT, -1.5)
+    with pytest.raises(ValueError, match="height"):
+        lrst.lrst_swing(hubrobo, q, "lh", start + [0.08, 0, 0], -0.01, PERIOD)
+    with pytest.raises(ValueError, match="no limb"):
+        lrst.lrst_swing(hubrobo, q, "xx", start, HEIGHT, PERIOD)
+    with pytest.raises(K.UnreachableError, match="goal"):
+        lrst.lrst_swing(hubrobo, q, "lh", start + [1.0, 0, 0], HEIGHT, PERIOD)
+    with pytest.raises(ValueError, match="weights"):
+        lrst.LrstWeights(lin=-1).vector()
+
+
+def test_failed_solve_falls_back_to_the_baseline(hubrobo, case, monkeypatch):
+    q, start, goal, _ = case
+    monkeypatch.setattr(lrst.LrstProblem, "solve", lambda self, *a, **k: (
+        np.full(3, np.nan), np.full(3, np.nan), {"success": False,
+                                                 "return_status": "Infeasible_Problem_Detected"}, 0.01))
+    with pytest.warns(RuntimeWarning, match="falling back to the baseline"):
+        result = lrst.lrst_swing(hubrobo, q, "lh", goal, HEIGHT, PERIOD, start=start)
+    assert not result.success and isinstance(result.swing, ViaPointSwing)
+    assert "Infeasible" in result.status and np.isfinite(result.cost)
