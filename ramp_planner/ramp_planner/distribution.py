@@ -1,0 +1,244 @@
+"""Whole-body swing momentum distribution (MD), the paper's eq. (5)-(8), and our constrained
+variant ``ramp_qp``.
+
+MD, as in the lab's reference implementation: the swing gripper follows its planned world
+velocity xdot_sw, the support grippers keep zero velocity, and the base velocity cancels a
+fraction alpha of the swing momentum (eq. 8 with the swing joints' actual velocities):
+
+    phidot_sw0 = J_sw^+ xdot_sw,                 L_sw = H_bm,sw phidot_sw0
+    H_b' = H_b - alpha H_bm,sw J_sw^+ J_b,sw
+    xdot_b = -alpha (H_b' - sum_sup H_bm,i J_i^+ J_b,i)^-1 L_sw
+    phidot_i = -J_i^+ J_b,i xdot_b  (support),    phidot_sw = phidot_sw0 - J_sw^+ J_b,sw xdot_b
+
+so that the total momentum of eq. (1) is (1 - alpha) H_bm,sw phidot_sw. Pseudo-inverses are
+adaptive damped least squares: no damping while the smallest singular value is above eps,
+then damping rising to lam_max as it falls to zero (robust near singularities).
+
+``ramp_qp`` (ours) solves one QP per tick (CasADi conic, qpOASES, built once per robot) over
+the base velocity and all joint velocities: support grippers still, the swing gripper on its
+path (equalities), minimum residual momentum H_b xdot_b + sum_sup H_bm phidot + alpha
+H_bm,sw phidot_sw (plus a tiny regularisation), subject to joint speed limits, joint limits
+over the tick (phi + dt phidot inside them) and a linearised manipulability floor per limb.
+Where full distribution would break a limit it removes as much momentum as the limits allow.
+"""
+from __future__ import annotations
+
+import warnings
+import weakref
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from .kinematics import base_velocity_map, task_rows
+from .robots import Robot, check_vector
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+DLS_EPS = 0.05  # singular value below which damping starts (the lab's)
+DLS_LAMBDA_MAX = 0.1  # damping at a singular value of zero (the lab's)
+
+
+def damped_pinv(j: np.ndarray, eps: float = DLS_EPS, lam_max: float = DLS_LAMBDA_MAX
+                ) -> tuple[np.ndarray, float]:
+    """(J^+, sigma_min): the adaptive damped least-squares pseudo-inverse of J.
+
+    lambda^2 = 0 if sigma_min >= eps, else (1 - (sigma_min / eps)^2) lam_max^2, and
+    J^+ = V diag(sigma / (sigma^2 + lambda^2)) U^T: the exact pseudo-inverse away from a
+    singularity, bounded (norm <= 1 / (2 lambda)) at one."""
+    u, s, vt = np.linalg.svd(j, full_matrices=False)
+    s_min = float(s[-1])
+    lam2 = 0.0 if s_min >= eps else (1.0 - (s_min / eps) ** 2) * lam_max ** 2
+    inv = np.where(s > 1e-300, s / (s * s + lam2), 0.0) if lam2 > 0 else 1.0 / s
+    return (vt.T * inv) @ u.T, s_min
+
+
+@dataclass
+class Tick:
+    """One tick's velocities: base (world axes) and per-limb joints, with diagnostics."""
+
+    xdot_b: np.ndarray
+    joint_velocities: dict[str, np.ndarray]
+    sigma_min: dict[str, float] = field(default_factory=dict)  # of each limb's J_m
+    damped: bool = False  # a pseudo-inverse was damped (near a singularity)
+    status: str = "ok"
+
+
+class _Kin:
+    """Jacobians (J_b, J_m per limb) and H_b, H_bm of one configuration, from one pass of
+    Pinocchio (the same quantities as kinematics.gripper_jacobians and
+    momentum.momentum_matrices)."""
+
+    def __init__(self, robot: Robot, q: np.ndarray, data):
+        model = robot.model
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        tmap = base_velocity_map(robot, q)
+        rows = task_rows(robot)
+        self.jb, self.jm = {}, {}
+        for name, lb in robot.limbs.items():
+            jac = pin.getFrameJacobian(model, data, lb.frame_id, _LWA)[rows]
+            self.jb[name] = jac[:, :robot.nb] @ tmap
+            self.jm[name] = jac[:, lb.v_idx]
+        ag = pin.computeCentroidalMap(model, data, q)[robot.rows]
+        self.hb = ag[:, :robot.nb] @ tmap
+        self.hbm = {n: ag[:, lb.v_idx] for n, lb in robot.limbs.items()}
+
+
+def check_alpha(alpha) -> float:
+    try:
+        alpha = float(alpha)
+    except (TypeError, ValueError):
+        raise ValueError(f"alpha must be a number in [0, 1], got {alpha!r}") from None
+    if not 0.0 <= alpha <= 1.0:
+        raise ValueError(f"alpha must be in [0, 1], got {alpha}")
+    return alpha
+
+
+def _check_swing(robot: Robot, swing_limb: str, swing_velocity) -> np.ndarray:
+    if swing_limb not in robot.limbs:
+        raise ValueError(f"{robot.name} has no limb {swing_limb!r}; limbs: "
+                         f"{', '.join(robot.limbs)}")
+    return check_vector(swing_velocity, 3, f"swing velocity of {swing_limb}")
+
+
+def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha: float,
+            data=None, eps: float = DLS_EPS, lam_max: float = DLS_LAMBDA_MAX,
+            swing_coupling: str = "alpha") -> Tick:
+    """The momentum distribution of eq. (5)-(8) at configuration q (see the module doc).
+
+    swing_coupling "alpha" (the reference's H_b' = H_b - alpha H_bm,sw J_sw^+ J_b,sw): the
+    total momentum is (1 - alpha) times the swing limb's actual momentum H_bm,sw phidot_sw.
+    "full" (H_b' = H_b - H_bm,sw J_sw^+ J_b,sw): the total momentum is (1 - alpha) L_sw, the
+    swing momentum with the base still, so alpha = 0.5 halves the alpha = 0 momentum exactly.
+    Both coincide at alpha = 0 and 1."""
+    if swing_coupling not in ("alpha", "full"):
+        raise ValueError(f"swing_coupling must be 'alpha' or 'full', got {swing_coupling!r}")
+    alpha = check_alpha(alpha)
+    xdot_sw = _check_swing(robot, swing_limb, swing_velocity)
+    q = robot.check_configuration(q)
+    kin = _Kin(robot, q, robot.new_data() if data is None else data)
+    pinvs, sig = {}, {}
+    for name in robot.limbs:
+        pinvs[name], sig[name] = damped_pinv(kin.jm[name], eps, lam_max)
+    phid_sw0 = pinvs[swing_limb] @ xdot_sw
+    l_sw = kin.hbm[swing_limb] @ phid_sw0
+    sup = [n for n in robot.limbs if n != swing_limb]
+    # Each limb's joint velocity per unit base velocity: -J^+ J_b.
+    coupling = {n: -pinvs[n] @ kin.jb[n] for n in robot.limbs}
+    w_sw = alpha if swing_coupling == "alpha" else 1.0
+    h_eff = kin.hb + w_sw * kin.hbm[swing_limb] @ coupling[swing_limb] \
+        + sum(kin.hbm[n] @ coupling[n] for n in sup)
+    try:
+        xdot_b = -alpha * np.linalg.solve(h_eff, l_sw)
+    except np.linalg.LinAlgError:
+        xdot_b = -alpha * np.linalg.lstsq(h_eff, l_sw, rcond=None)[0]
+    vel = {n: coupling[n] @ xdot_b for n in sup}
+    vel[swing_limb] = phid_sw0 + coupling[swing_limb] @ xdot_b
+    return Tick(xdot_b, vel, sig, any(s < eps for s in sig.values()))
+
+
+# --- ramp_qp ---------------------------------------------------------------------------
+
+def _manipulability(jm: np.ndarray) -> float:
+    return float(np.prod(np.linalg.svd(jm, compute_uv=False)))
+
+
+class QpDistributor:
+    """The constrained MD of ``ramp_qp``: one qpOASES QP per tick, built once per robot."""
+
+    def __init__(self, robot: Robot, regularisation: float = 1e-12):
+        self.robot = robot
+        self.names = robot.limb_names
+        self.nx = robot.nb + 3 * len(self.names)
+        self.n_eq = 3 * len(self.names)
+        self.m = self.n_eq + len(self.names)  # equalities, then a manipulability row per limb
+        self.reg = regularisation
+        self.solver = ca.conic("ramp_qp", "qpoases",
+                               {"h": ca.Sparsity.dense(self.nx, self.nx),
+                                "a": ca.Sparsity.dense(self.m, self.nx)},
+                               {"printLevel": "none", "error_on_fail": False})
+        self.data = robot.new_data()
+
+    def _cols(self, name: str) -> slice:
+        k = self.names.index(name)
+        return slice(self.robot.nb + 3 * k, self.robot.nb + 3 * k + 3)
+
+    def _manip_gradient(self, q: np.ndarray, name: str, fd: float = 1e-6) -> np.ndarray:
+        """d manipulability / d phi of limb ``name`` by central differences."""
+        robot, lb = self.robot, self.robot.limbs[name]
+        grad = np.zeros(3)
+        for k in range(3):
+            vals = []
+            for sgn in (1.0, -1.0):
+                qq = np.array(q)
+                qq[lb.q_idx[k]] += sgn * fd
+                pin.computeJointJacobians(robot.model, self.data, qq)
+                pin.updateFramePlacements(robot.model, self.data)
+                jac = pin.getFrameJacobian(robot.model, self.data, lb.frame_id, _LWA)
+                vals.append(_manipulability(jac[task_rows(robot)][:, lb.v_idx]))
+            grad[k] = (vals[0] - vals[1]) / (2 * fd)
+        return grad
+
+    def tick(self, q: np.ndarray, swing_limb: str, swing_velocity, alpha: float = 1.0,
+             dt: float = 0.01, manipulability_floor: float = 0.0) -> Tick:
+        """Velocities that remove as much of the swing momentum (up to the fraction alpha)
+        as joint limits over dt, joint speed limits and the manipulability floor allow."""
+        alpha = check_alpha(alpha)
+        xdot_sw = _check_swing(self.robot, swing_limb, swing_velocity)
+        q = self.robot.check_configuration(q)
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be positive, got {dt}")
+        robot, nb = self.robot, self.robot.nb
+        kin = _Kin(robot, q, self.data)
+        # Residual momentum r = M u, u = (xdot_b, phidot of every limb).
+        mmat = np.zeros((nb, self.nx))
+        mmat[:, :nb] = kin.hb
+        a = np.zeros((self.m, self.nx))
+        lba, uba = np.zeros(self.m), np.zeros(self.m)
+        lbx, ubx = np.full(self.nx, -np.inf), np.full(self.nx, np.inf)
+        sig = {}
+        for k, name in enumerate(self.names):
+            lb, cols = robot.limbs[name], self._cols(name)
+            mmat[:, cols] = kin.hbm[name] * (alpha if name == swing_limb else 1.0)
+            rows = slice(3 * k, 3 * k + 3)
+            a[rows, :nb], a[rows, cols] = kin.jb[name], kin.jm[name]
+            if name == swing_limb:
+                lba[rows] = uba[rows] = xdot_sw
+            phi = q[lb.q_idx]
+            lbx[cols] = np.minimum(np.maximum(-lb.velocity_limit, (lb.lower - phi) / dt), 0.0)
+            ubx[cols] = np.maximum(np.minimum(lb.velocity_limit, (lb.upper - phi) / dt), 0.0)
+            m_now = _manipulability(kin.jm[name])
+            sig[name] = float(np.linalg.svd(kin.jm[name], compute_uv=False)[-1])
+            row = self.n_eq + k
+            if manipulability_floor > 0:
+                a[row, cols] = dt * self._manip_gradient(q, name)
+                lba[row] = min(manipulability_floor - m_now, 0.0)
+            else:
+                lba[row] = -np.inf
+            uba[row] = np.inf
+        hess = 2.0 * (mmat.T @ mmat + self.reg * np.eye(self.nx))
+        sol = self.solver(h=hess, g=np.zeros(self.nx), a=a, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+        u = np.array(sol["x"]).reshape(-1)
+        ok = self.solver.stats().get("success", False) and np.all(np.isfinite(u))
+        if ok:
+            ok = np.allclose(a[:self.n_eq] @ u, lba[:self.n_eq], atol=1e-7)
+        if not ok:
+            warnings.warn(f"ramp_qp: the QP of {robot.name} failed "
+                          f"({self.solver.stats().get('return_status', '?')}); this tick keeps "
+                          "the base still (no distribution)", RuntimeWarning, stacklevel=2)
+            t = md_tick(robot, q, swing_limb, xdot_sw, 0.0)
+            t.status = "qp_failed"
+            return t
+        vel = {n: u[self._cols(n)] for n in self.names}
+        return Tick(u[:nb], vel, sig, False, "ok")
+
+
+_QP: "weakref.WeakKeyDictionary[Robot, QpDistributor]" = weakref.WeakKeyDictionary()
+
+
+def qp_distributor(robot: Robot) -> QpDistributor:
+    """The robot's cached ramp_qp solver."""
+    if robot not in _QP:
+        _QP[robot] = QpDistributor(robot)
+    return _QP[robot]

@@ -1,0 +1,142 @@
+"""Momentum distribution (eq. 5-8) and ramp_qp against Pinocchio's momentum and gripper
+velocities computed independently of the distribution code."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ramp_planner import distribution as D
+from ramp_planner import momentum as M
+
+RNG = np.random.default_rng(77)
+
+
+def gripper_velocity(robot, q, v, limb):
+    """World velocity of a gripper (task rows) by Pinocchio's forward kinematics."""
+    data = robot.new_data()
+    pin.forwardKinematics(robot.model, data, q, v)
+    vel = pin.getFrameVelocity(robot.model, data, robot.limbs[limb].frame_id,
+                               pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).vector
+    return vel[[0, 1, 2]] if robot.root == "free_flyer" else vel[[0, 1, 5]]
+
+
+def swing_limb(robot):
+    return "lh" if robot.name == "hubrobo" else "swing"
+
+
+def totals(robot, q, tick):
+    v = M.velocity_vector(robot, q, tick.xdot_b, tick.joint_velocities)
+    return v, M.total_momentum(robot, q, v)
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.5, 1.0])
+def test_md_cancels_a_fraction_alpha_and_keeps_supports_still(robot, alpha):
+    q, sw = robot.stance_q(), swing_limb(robot)
+    _, h_bm = M.momentum_matrices(robot, q)
+    for _ in range(5):
+        xdot_sw = RNG.normal(size=3) * 0.05
+        tick = D.md_tick(robot, q, sw, xdot_sw, alpha)
+        assert not tick.damped
+        v, total = totals(robot, q, tick)
+        for limb in robot.limb_names:
+            want = xdot_sw if limb == sw else np.zeros(3)
+            assert np.allclose(gripper_velocity(robot, q, v, limb), want, atol=1e-12)
+        swing_momentum = h_bm[sw] @ tick.joint_velocities[sw]
+        assert np.allclose(total, (1 - alpha) * swing_momentum, atol=1e-12)
+        if alpha == 0.0:
+            assert np.allclose(tick.xdot_b, 0)
+        if alpha == 1.0:
+            assert np.abs(total).max() < 1e-12
+
+
+def test_md_full_coupling_halves_the_momentum_at_half_alpha(robot):
+    q, sw = robot.stance_q(), swing_limb(robot)
+    xdot_sw = RNG.normal(size=3) * 0.05
+    l0 = totals(robot, q, D.md_tick(robot, q, sw, xdot_sw, 0.0))[1]
+    half = totals(robot, q, D.md_tick(robot, q, sw, xdot_sw, 0.5, swing_coupling="full"))[1]
+    assert np.linalg.norm(l0) > 1e-4
+    assert np.allclose(half, 0.5 * l0, atol=1e-12)
+
+
+@pytest.mark.parametrize("alpha", [-0.1, 1.5, np.nan, "x"])
+def test_md_rejects_alpha_outside_0_1(hubrobo, alpha):
+    with pytest.raises(ValueError, match="alpha"):
+        D.md_tick(hubrobo, hubrobo.stance_q(), "lh", np.zeros(3), alpha)
+
+
+def test_md_rejects_bad_swing(hubrobo):
+    with pytest.raises(ValueError, match="no limb"):
+        D.md_tick(hubrobo, hubrobo.stance_q(), "xx", np.zeros(3), 0.5)
+    with pytest.raises(ValueError, match="not finite"):
+        D.md_tick(hubrobo, hubrobo.stance_q(), "lh", [0, np.nan, 0], 0.5)
+
+
+def test_damped_pinv_is_exact_when_regular_and_bounded_when_singular():
+    j = RNG.normal(size=(3, 3))
+    pinv, s_min = D.damped_pinv(j, eps=1e-6)
+    assert np.allclose(pinv, np.linalg.inv(j)) and s_min > 1e-6
+    u, _, vt = np.linalg.svd(j)
+    singular = u @ np.diag([1.0, 0.3, 0.0]) @ vt
+    pinv, s_min = D.damped_pinv(singular, eps=0.05, lam_max=0.1)
+    assert s_min < 1e-12 and np.all(np.isfinite(pinv))
+    assert np.linalg.norm(pinv, 2) <= 1 / (2 * 0.1) + 1e-9
+    # Along the non-singular directions it still inverts (up to the damping).
+    assert np.allclose(pinv @ singular @ vt[0], vt[0], atol=0.02)
+
+
+def test_ramp_qp_equals_full_distribution_when_no_limit_binds(robot):
+    q, sw = robot.stance_q(), swing_limb(robot)
+    xdot_sw = np.array([0.02, 0.01, 0.0])
+    tick = D.qp_distributor(robot).tick(q, sw, xdot_sw, alpha=1.0, dt=0.01)
+    assert tick.status == "ok"
+    v, total = totals(robot, q, tick)
+    l0 = totals(robot, q, D.md_tick(robot, q, sw, xdot_sw, 0.0))[1]
+    assert np.linalg.norm(total) < 1e-4 * np.linalg.norm(l0)
+    for limb in robot.limb_names:
+        want = xdot_sw if limb == sw else np.zeros(3)
+        assert np.allclose(gripper_velocity(robot, q, v, limb), want, atol=1e-8)
+
+
+def test_ramp_qp_respects_speed_limits_and_degrades_gracefully(hubrobo):
+    """A fast swing: full MD needs joint speeds beyond the limits; ramp_qp stays inside
+    them, keeps the supports still, and removes part (not all) of the momentum."""
+    q, sw = hubrobo.stance_q(), "lh"
+    xdot_sw = np.array([0.6, 0.0, 0.3])
+    full = D.md_tick(hubrobo, q, sw, xdot_sw, 1.0)
+    limit = hubrobo.limbs["lf"].velocity_limit
+    assert any(np.any(np.abs(full.joint_velocities[n]) > hubrobo.limbs[n].velocity_limit)
+               for n in hubrobo.limb_names), "the case must need more than the limits"
+    tick = D.qp_distributor(hubrobo).tick(q, sw, xdot_sw, alpha=1.0, dt=0.01)
+    assert tick.status == "ok"
+    for n in hubrobo.limb_names:
+        assert np.all(np.abs(tick.joint_velocities[n]) <= hubrobo.limbs[n].velocity_limit + 1e-9)
+    v, total = totals(hubrobo, q, tick)
+    for limb in hubrobo.limb_names:
+        want = xdot_sw if limb == sw else np.zeros(3)
+        assert np.allclose(gripper_velocity(hubrobo, q, v, limb), want, atol=1e-8)
+    l0 = totals(hubrobo, q, D.md_tick(hubrobo, q, sw, xdot_sw, 0.0))[1]
+    assert 1e-6 < np.linalg.norm(total) < np.linalg.norm(l0)
+    assert limit.size == 3
+
+
+def test_ramp_qp_manipulability_floor_limits_the_decrease(hubrobo):
+    q, sw = hubrobo.stance_q(), "lh"
+    xdot_sw = np.array([0.3, 0.0, 0.1])
+    qp = D.qp_distributor(hubrobo)
+    free = qp.tick(q, sw, xdot_sw, 1.0, 0.01)
+    from ramp_planner.kinematics import manipulability
+    m_now = {n: manipulability(hubrobo, q, n) for n in hubrobo.limb_names}
+    floor = max(m_now.values())  # every limb at or below the floor: none may decrease
+    tick = qp.tick(q, sw, xdot_sw, 1.0, 0.01, manipulability_floor=floor)
+    assert tick.status == "ok"
+    dt = 0.01
+
+    def decrease(t, n):
+        qq = hubrobo.set_joint_positions(q, n, hubrobo.joint_positions(q, n)
+                                         + dt * t.joint_velocities[n])
+        return m_now[n] - manipulability(hubrobo, qq, n)
+
+    supports = [n for n in hubrobo.limb_names if n != sw]
+    worst_free = max(decrease(free, n) for n in supports)
+    assert free.status == "ok" and worst_free > 1e-5
+    for n in supports:  # linearised: only the second-order remainder may remain
+        assert decrease(tick, n) < 0.2 * worst_free
