@@ -1,0 +1,95 @@
+"""Gaits of the paper as explicit parameter sets: HubRobo's periodic crawl and the dual-arm
+robot's single step. Pure data and validation; plan.py turns them into whole-body plans.
+
+Crawl (the paper's simulation study, DESIGN.md): hind legs then front legs, in the order
+lh, rh, lf, rf; each leg phase is a release lift of 0.01 m, the swing and a grasp lowering of
+0.01 m, 1.5 s in all (0.25 s lift, 1.0 s swing, 0.25 s lowering by default: a
+0.01 m minimum-jerk lift in 0.1 s would alone pull about 2.6 N on HubRobo's grippers, more
+than the 0.9 N holding force); between swings the
+base moves 0.02 m in 1.5 s; 4 x (1.5 + 1.5) = 12 s a cycle, 0.08 m advanced per cycle.
+The stride is the swing gripper's displacement along the walking direction; the step height
+is measured from the lifted start of the swing (see swing.py).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _positive(name: str, value, allow_zero: bool = False) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        raise ValueError(f"{name} must be {'>= 0' if allow_zero else 'positive'} and finite, "
+                         f"got {value}")
+    return value
+
+
+def _direction(direction) -> np.ndarray:
+    d = np.asarray(direction, dtype=float).reshape(-1)
+    if d.size != 3 or np.any(~np.isfinite(d)) or np.linalg.norm(d) < 1e-12:
+        raise ValueError(f"walking direction must be a finite nonzero 3-vector, got {direction}")
+    return d / np.linalg.norm(d)
+
+
+@dataclass(frozen=True)
+class CrawlGait:
+    """HubRobo's periodic crawl gait (defaults: DESIGN.md's asteroid scenario)."""
+
+    stride: float = 0.08
+    step_height: float = 0.04
+    lift: float = 0.01
+    leg_phase_time: float = 1.5  # lift + swing + lowering
+    lift_time: float = 0.25  # each of the lift and the lowering
+    base_step: float = 0.02
+    base_time: float = 1.5
+    order: tuple[str, ...] = ("lh", "rh", "lf", "rf")
+    direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
+
+    def validate(self, limbs) -> "CrawlGait":
+        _positive("stride", self.stride, allow_zero=True)
+        _positive("step_height", self.step_height, allow_zero=True)
+        _positive("lift", self.lift, allow_zero=True)
+        _positive("leg_phase_time", self.leg_phase_time)
+        _positive("lift_time", self.lift_time, allow_zero=True)
+        _positive("base_step", self.base_step, allow_zero=True)
+        _positive("base_time", self.base_time)
+        if self.swing_time <= 0:
+            raise ValueError(f"leg_phase_time {self.leg_phase_time} s leaves no time for the "
+                             f"swing after two lifts of {self.lift_time} s")
+        unknown = [n for n in self.order if n not in limbs]
+        if unknown or len(set(self.order)) != len(self.order):
+            raise ValueError(f"gait order {self.order} must name distinct limbs of {tuple(limbs)}")
+        _direction(self.direction)
+        return self
+
+    @property
+    def swing_time(self) -> float:
+        return self.leg_phase_time - 2 * self.lift_time
+
+    @property
+    def cycle_time(self) -> float:
+        return len(self.order) * (self.leg_phase_time + self.base_time)
+
+
+@dataclass(frozen=True)
+class SingleStep:
+    """The dual-arm robot's single step (defaults: the paper's experiment)."""
+
+    limb: str = "swing"
+    stride: float = 0.15
+    step_height: float = 0.07
+    swing_time: float = 2.0
+    direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
+
+    def validate(self, limbs) -> "SingleStep":
+        _positive("stride", self.stride, allow_zero=True)
+        _positive("step_height", self.step_height, allow_zero=True)
+        _positive("swing_time", self.swing_time)
+        if self.limb not in limbs:
+            raise ValueError(f"step limb {self.limb!r} is not one of {tuple(limbs)}")
+        _direction(self.direction)
+        return self

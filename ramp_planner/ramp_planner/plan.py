@@ -1,0 +1,362 @@
+"""Whole-body plans: gaits (gait.py) + swings (LRST or the baseline) + momentum distribution,
+integrated tick by tick, with plan diagnostics.
+
+Each tick (dt, 0.01 s by default) of a leg phase: the swing gripper's planned world velocity
+goes into the momentum distribution (method "ramp": eq. 5-8 at alpha; "ramp_qp": the
+constrained QP; "bl": the baseline swing with the base still), the velocities are integrated
+(pin.integrate), and the drift is corrected with IK: every support limb back onto its contact
+point, the swing limb onto its planned path. A base phase moves the base (quintic timing,
+straight line and geodesic attitude) to its nominal pose with every gripper on its contact,
+the joint velocities those of zero gripper velocity (-J^+ J_b xdot_b).
+
+Diagnostics: the predicted reaction dL/dt (finite differences of the planned total momentum)
+per swing, each limb's minimum manipulability and joint-limit margin, the support grippers'
+largest distance from their contact points, and a verdict: "ok", "singular" (a limb's
+smallest singular value fell below singular_threshold: the plan is returned but flagged, with
+a warning), "speed_limit" (a joint velocity beyond its limit: flagged likewise; plain MD
+does not bound speeds, ramp_qp does) or "joint_limit" (IK found no admissible solution: the plan stops at the last
+admissible tick, flagged, with a warning).
+"""
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from . import distribution as D
+from . import kinematics as K
+from . import momentum as M
+from .gait import CrawlGait, SingleStep, _direction
+from .lrst import LrstWeights, check_footholds, lrst_swing
+from .robots import Robot
+from .swing import baseline_swing
+
+METHODS = ("bl", "ramp", "ramp_qp")
+
+
+@dataclass
+class Plan:
+    """A whole-body plan sampled every dt: configurations q and velocities v (Pinocchio's
+    layout; robot.joint_names gives the joint columns), the base velocity in world axes,
+    timed gripper commands and diagnostics."""
+
+    robot: str
+    method: str
+    alpha: float
+    dt: float
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    xdot_b: np.ndarray
+    joint_names: tuple[str, ...]
+    joint_q_idx: np.ndarray
+    joint_v_idx: np.ndarray
+    gripper_commands: list[tuple[float, str, str]] = field(default_factory=list)
+    phases: list[dict] = field(default_factory=list)
+    diagnostics: dict = field(default_factory=dict)
+
+    @property
+    def joint_positions(self) -> np.ndarray:
+        return self.q[:, self.joint_q_idx]
+
+    @property
+    def joint_velocities(self) -> np.ndarray:
+        return self.v[:, self.joint_v_idx]
+
+    @property
+    def ok(self) -> bool:
+        return self.diagnostics.get("verdict") == "ok"
+
+
+def _quintic_s(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-jerk timing s(tau) and ds/dtau on [0, 1]."""
+    return (10 * tau ** 3 - 15 * tau ** 4 + 6 * tau ** 5,
+            30 * tau ** 2 - 60 * tau ** 3 + 30 * tau ** 4)
+
+
+class _Line:
+    """A straight gripper move with minimum-jerk timing (the release lift and grasp lowering)."""
+
+    def __init__(self, a, b, period):
+        self.a, self.b, self.period = np.asarray(a, float), np.asarray(b, float), period
+
+    def sample(self, t, order=0):
+        tau = np.clip(np.atleast_1d(t) / self.period, 0, 1)
+        s, ds = _quintic_s(tau)
+        if order == 0:
+            return self.a + s[:, None] * (self.b - self.a)
+        return ds[:, None] * (self.b - self.a) / self.period
+
+
+class _Planner:
+    def __init__(self, robot: Robot, method: str, alpha: float, dt: float, q0, weights,
+                 singular_threshold: float, manipulability_floor: float):
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        self.alpha = D.check_alpha(alpha)
+        if not (np.isfinite(dt) and 0 < dt <= 0.1):
+            raise ValueError(f"dt must be in (0, 0.1] s, got {dt}")
+        if not (np.isfinite(singular_threshold) and singular_threshold >= 0):
+            raise ValueError(f"singular_threshold must be >= 0, got {singular_threshold}")
+        self.robot, self.method, self.dt, self.weights = robot, method, float(dt), weights
+        self.singular_threshold = singular_threshold
+        self.floor = manipulability_floor
+        self.q = robot.check_configuration(robot.stance_q() if q0 is None else q0)
+        self.contacts = K.gripper_tasks(robot, self.q)
+        self.base0 = robot.base_placement(self.q)
+        self.data = robot.new_data()
+        self.t = 0.0
+        self.rows_t, self.rows_q, self.rows_v, self.rows_xb = [], [], [], []
+        self.commands, self.phases, self.swings = [], [], []
+        self.verdict, self.failure = "ok", None
+        self.qp = D.qp_distributor(robot) if method == "ramp_qp" else None
+
+    # --- recording and integration ------------------------------------------------------
+    def _record(self, q, xdot_b, vel):
+        self.rows_t.append(self.t)
+        self.rows_q.append(q.copy())
+        self.rows_v.append(M.velocity_vector(self.robot, q, xdot_b, vel))
+        self.rows_xb.append(np.asarray(xdot_b, float).copy())
+
+    def _ik_all(self, q, targets: dict) -> np.ndarray | None:
+        """q with every limb in ``targets`` moved by IK onto its world task target."""
+        for limb, target in targets.items():
+            try:
+                phi = K.limb_ik_world(self.robot, q, limb, target)
+            except K.IKError as exc:
+                self.verdict, self.failure = "joint_limit", f"t = {self.t:.2f} s: {exc}"
+                return None
+            q = self.robot.set_joint_positions(q, limb, phi)
+        return q
+
+    def _tick_velocities(self, swing_limb, xdot_sw):
+        robot, q = self.robot, self.q
+        if self.method == "bl" or self.alpha == 0.0:
+            return D.md_tick(robot, q, swing_limb, xdot_sw, 0.0, self.data)
+        if self.method == "ramp":
+            return D.md_tick(robot, q, swing_limb, xdot_sw, self.alpha, self.data)
+        return self.qp.tick(q, swing_limb, xdot_sw, self.alpha, self.dt, self.floor)
+
+    def _follow(self, limb, path, duration):
+        """Integrate the distribution along ``path`` of the swing limb for ``duration``;
+        False if IK failed."""
+        n = max(1, int(round(duration / self.dt)))
+        t_local = np.arange(n) * duration / n
+        supports = {k: c for k, c in self.contacts.items() if k != limb}
+        for k in range(n):
+            xdot_sw = path.sample([t_local[k]], 1)[0]
+            tick = self._tick_velocities(limb, xdot_sw)
+            self._record(self.q, tick.xdot_b, tick.joint_velocities)
+            v = M.velocity_vector(self.robot, self.q, tick.xdot_b, tick.joint_velocities)
+            q_next = pin.integrate(self.robot.model, self.q, v * (duration / n))
+            targets = dict(supports)
+            targets[limb] = path.sample([t_local[k] + duration / n])[0]
+            q_next = self._ik_all(q_next, targets)
+            if q_next is None:
+                return False
+            self.q = q_next
+            self.t += duration / n
+        return True
+
+    # --- phases -------------------------------------------------------------------------
+    def leg_phase(self, limb, stride_vec, height, lift, lift_time, swing_time):
+        robot, n_hat = self.robot, robot_normal(self.robot)
+        t0 = self.t
+        self.commands.append((t0, limb, "release"))
+        contact = self.contacts[limb]
+        lifted = contact + lift * n_hat
+        goal_contact = contact + stride_vec
+        goal = goal_contact + lift * n_hat
+        check_footholds(robot, self.q, limb, lifted, goal)  # a clear error up front
+        ok = True
+        if lift_time > 0 and lift > 0:
+            ok = self._follow(limb, _Line(contact, lifted, lift_time), lift_time)
+        info = {"limb": limb, "t0": t0}
+        if ok:
+            start = K.gripper_tasks(robot, self.q)[limb]
+            if self.method == "bl":
+                sw = baseline_swing(start, goal, height, swing_time, robot.surface_normal)
+                info.update(lrst_status=None, lrst_solve_s=None)
+            else:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    res = lrst_swing(robot, self.q, limb, goal, height, swing_time,
+                                     self.weights, start=start)
+                for w in caught:
+                    warnings.warn(w.message, w.category, stacklevel=3)
+                sw = res.swing
+                info.update(lrst_status=res.status, lrst_success=res.success,
+                            lrst_solve_s=res.solve_time_s, lrst_cost=res.cost)
+            info["t_swing"] = self.t
+            ok = self._follow(limb, sw, swing_time)
+        if ok and lift_time > 0 and lift > 0:
+            ok = self._follow(limb, _Line(goal, goal_contact, lift_time), lift_time)
+        if ok:
+            self.contacts[limb] = goal_contact
+            self.commands.append((self.t, limb, "grasp"))
+        info["t1"] = self.t
+        self.swings.append(info)
+        self.phases.append({"kind": "leg", **info})
+        return ok
+
+    def base_phase(self, target: pin.SE3, duration):
+        robot = self.robot
+        t0 = self.t
+        start = robot.base_placement(self.q)
+        n = max(1, int(round(duration / self.dt)))
+        dp = target.translation - start.translation
+        dw = pin.log3(start.rotation.T @ target.rotation)  # body-frame rotation vector
+        for k in range(n + 1):
+            tau = k / n
+            s, ds = _quintic_s(np.array([tau]))
+            s, ds = float(s[0]), float(ds[0]) / duration
+            rot = start.rotation @ pin.exp3(s * dw)
+            pose = pin.SE3(rot, start.translation + s * dp)
+            q = robot.with_base(self.q, pose)
+            q = self._ik_all(q, self.contacts)
+            if q is None:
+                return False
+            xdot_b = np.concatenate([dp * ds, rot @ dw * ds])[robot.rows]
+            kin = D._Kin(robot, q, self.data)
+            vel = {n_: -D.damped_pinv(kin.jm[n_])[0] @ kin.jb[n_] @ xdot_b for n_ in robot.limbs}
+            self.q = q
+            if k < n:
+                self._record(q, xdot_b, vel)
+                self.t += duration / n
+        self.phases.append({"kind": "base", "t0": t0, "t1": self.t})
+        return True
+
+    # --- result -------------------------------------------------------------------------
+    def finish(self) -> Plan:
+        robot = self.robot
+        zero = {n: np.zeros(3) for n in robot.limbs}
+        self._record(self.q, np.zeros(robot.nb), zero)  # rest at the end
+        lb_all = list(robot.limbs.values())
+        plan = Plan(robot.name, self.method, self.alpha if self.method != "bl" else 0.0,
+                    self.dt, np.array(self.rows_t), np.array(self.rows_q),
+                    np.array(self.rows_v), np.array(self.rows_xb), robot.joint_names,
+                    np.concatenate([lb.q_idx for lb in lb_all]),
+                    np.concatenate([lb.v_idx for lb in lb_all]),
+                    self.commands, self.phases)
+        plan.diagnostics = diagnose(robot, plan, self.swings, self.singular_threshold)
+        if self.verdict != "ok":
+            plan.diagnostics["verdict"] = self.verdict
+            plan.diagnostics["failure"] = self.failure
+        if plan.diagnostics["verdict"] != "ok":
+            warnings.warn(f"{robot.name} plan ({self.method}, alpha {self.alpha}) is flagged "
+                          f"{plan.diagnostics['verdict']}: "
+                          f"{plan.diagnostics.get('failure') or _flag_reason(plan.diagnostics)}",
+                          RuntimeWarning, stacklevel=3)
+        return plan
+
+
+def _flag_reason(diag: dict) -> str:
+    if diag["verdict"] == "singular":
+        return (f"limbs {diag['singular_limbs']} pass a singular configuration (smallest "
+                f"singular value below {diag['singular_threshold']})")
+    return f"joint speeds beyond their limits (ratios {diag['max_speed_ratio']})"
+
+
+def robot_normal(robot: Robot) -> np.ndarray:
+    return np.asarray(robot.surface_normal, dtype=float)
+
+
+def diagnose(robot: Robot, plan: Plan, swings, singular_threshold: float) -> dict:
+    """Reaction per swing, manipulability, joint margins, support drift, verdict."""
+    data = robot.new_data()
+    n = len(plan.t)
+    mom = np.array([M.total_momentum(robot, plan.q[k], plan.v[k], data) for k in range(n)])
+    ldot = np.gradient(mom, plan.t, axis=0) if n > 1 else np.zeros_like(mom)
+    lin = [i for i, r in enumerate(robot.rows) if r < 3]
+    ang = [i for i, r in enumerate(robot.rows) if r >= 3]
+    manip = {name: np.inf for name in robot.limbs}
+    sigma = {name: np.inf for name in robot.limbs}
+    margin = {name: np.inf for name in robot.limbs}
+    speed = {name: float(np.max(np.abs(plan.v[:, lb.v_idx]) / lb.velocity_limit))
+             for name, lb in robot.limbs.items()}
+    drift = 0.0
+    grasped = {name: True for name in robot.limbs}
+    cmd = sorted(plan.gripper_commands)
+    ci = 0
+    contact_pts = {}
+    for k in range(n):
+        while ci < len(cmd) and cmd[ci][0] <= plan.t[k] + 1e-12:
+            _, limb, what = cmd[ci]
+            grasped[limb] = what == "grasp"
+            contact_pts.pop(limb, None)
+            ci += 1
+        q = plan.q[k]
+        tasks = K.gripper_tasks(robot, q, data)
+        for name, lb in robot.limbs.items():
+            _, jm = K.gripper_jacobians(robot, q, name, data)
+            s = np.linalg.svd(jm, compute_uv=False)
+            manip[name] = min(manip[name], float(np.prod(s)))
+            sigma[name] = min(sigma[name], float(s[-1]))
+            phi = q[lb.q_idx]
+            margin[name] = min(margin[name], float(np.min(np.minimum(phi - lb.lower,
+                                                                     lb.upper - phi))))
+            if grasped[name]:
+                ref = contact_pts.setdefault(name, tasks[name])
+                drift = max(drift, float(np.linalg.norm((tasks[name] - ref)[:2 if robot.root != "free_flyer" else 3])))
+    per_swing = []
+    for sw in swings:
+        mask = (plan.t >= sw["t0"]) & (plan.t <= sw["t1"])
+        row = {k: v for k, v in sw.items()}
+        if mask.any():
+            row["max_dl_lin"] = float(np.linalg.norm(ldot[mask][:, lin], axis=1).max())
+            row["max_dl_ang"] = float(np.linalg.norm(ldot[mask][:, ang], axis=1).max())
+        per_swing.append(row)
+    singular = {name: s < singular_threshold for name, s in sigma.items()}
+    verdict = "singular" if any(singular.values()) else \
+        "speed_limit" if max(speed.values()) > 1 + 1e-9 else "ok"
+    return {"verdict": verdict, "max_speed_ratio": speed,
+            "singular_limbs": [n_ for n_, v in singular.items() if v],
+            "singular_threshold": singular_threshold,
+            "swings": per_swing, "min_manipulability": manip, "min_sigma": sigma,
+            "min_joint_margin": margin, "max_support_drift_m": drift,
+            "momentum": mom, "momentum_rate": ldot}
+
+
+def plan_crawl(robot: Robot, gait: CrawlGait = CrawlGait(), method: str = "ramp",
+               alpha: float = 0.5, cycles: int = 1, dt: float = 0.01, q0=None,
+               weights: LrstWeights = LrstWeights(), singular_threshold: float = 0.02,
+               manipulability_floor: float = 0.0) -> Plan:
+    """``cycles`` cycles of the crawl gait from q0 (default: the stance), method "bl" |
+    "ramp" | "ramp_qp" at alpha."""
+    if robot.root != "free_flyer":
+        raise ValueError(f"the crawl gait needs a legged 3-D robot, not {robot.name}")
+    gait.validate(robot.limbs)
+    if int(cycles) != cycles or cycles < 1:
+        raise ValueError(f"cycles must be a positive integer, got {cycles}")
+    p = _Planner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
+    d = _direction(gait.direction)
+    ok, k = True, 0
+    for _ in range(int(cycles)):
+        for limb in gait.order:
+            ok = p.leg_phase(limb, gait.stride * d, gait.step_height, gait.lift,
+                             gait.lift_time, gait.swing_time)
+            if not ok:
+                break
+            k += 1
+            target = pin.SE3(p.base0.rotation, p.base0.translation + k * gait.base_step * d)
+            ok = p.base_phase(target, gait.base_time)
+            if not ok:
+                break
+        if not ok:
+            break
+    return p.finish()
+
+
+def plan_single_step(robot: Robot, step: SingleStep = SingleStep(), method: str = "ramp",
+                     alpha: float = 0.5, dt: float = 0.01, q0=None,
+                     weights: LrstWeights = LrstWeights(), singular_threshold: float = 0.02,
+                     manipulability_floor: float = 0.0) -> Plan:
+    """The dual-arm single step: one swing of ``step.limb``, the other limb bolted."""
+    step.validate(robot.limbs)
+    p = _Planner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
+    d = _direction(step.direction)
+    p.leg_phase(step.limb, step.stride * d, step.step_height, 0.0, 0.0, step.swing_time)
+    return p.finish()

@@ -1,0 +1,158 @@
+"""Whole-body plans: supports still, momentum identities of MD along the plan, limits,
+gait timing and commands, flags and clear errors. Checks use FK and Pinocchio's momentum
+directly, not the plan's own diagnostics."""
+import warnings
+
+import numpy as np
+import pytest
+
+from ramp_planner import kinematics as K
+from ramp_planner import momentum as M
+from ramp_planner import plan as P
+from ramp_planner.gait import CrawlGait, SingleStep
+
+
+@pytest.fixture(scope="module")
+def dual_plans(dual_arm):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # full MD may flag speed limits; checked below
+        return {(m, a): P.plan_single_step(dual_arm, method=m, alpha=a)
+                for m, a in (("bl", 0.0), ("ramp", 0.0), ("ramp", 0.5), ("ramp", 1.0))}
+
+
+@pytest.fixture(scope="module")
+def crawl_bl(hubrobo):
+    return P.plan_crawl(hubrobo, method="bl")
+
+
+@pytest.fixture(scope="module")
+def crawl_ramp(hubrobo):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return P.plan_crawl(hubrobo, method="ramp", alpha=0.5)
+
+
+def support_drift(robot, plan):
+    """Largest move of a grasping gripper away from where it grasped, by FK."""
+    state = {n: True for n in robot.limb_names}
+    anchor, worst = {}, 0.0
+    cmds = sorted(plan.gripper_commands)
+    ci = 0
+    for k, t in enumerate(plan.t):
+        while ci < len(cmds) and cmds[ci][0] <= t + 1e-12:
+            state[cmds[ci][1]] = cmds[ci][2] == "grasp"
+            anchor.pop(cmds[ci][1], None)
+            ci += 1
+        tasks = K.gripper_tasks(robot, plan.q[k])
+        for n in robot.limb_names:
+            if state[n]:
+                ref = anchor.setdefault(n, tasks[n])
+                worst = max(worst, np.linalg.norm((tasks[n] - ref)[:3 if robot.root == "free_flyer" else 2]))
+    return worst
+
+
+def momenta(robot, plan):
+    return np.array([M.total_momentum(robot, q, v) for q, v in zip(plan.q, plan.v)])
+
+
+def within_limits(robot, plan):
+    for lb in robot.limbs.values():
+        phi = plan.q[:, lb.q_idx]
+        if np.any(phi < lb.lower - 1e-12) or np.any(phi > lb.upper + 1e-12):
+            return False
+    return np.all(np.isfinite(plan.q)) and np.all(np.isfinite(plan.v))
+
+
+def test_dual_arm_plans_keep_the_fixed_limb_still_and_step(dual_arm, dual_plans):
+    for (method, alpha), plan in dual_plans.items():
+        assert support_drift(dual_arm, plan) < 1e-3, (method, alpha)
+        assert within_limits(dual_arm, plan)
+        assert plan.t[-1] == pytest.approx(2.0) and np.all(np.diff(plan.t) > 0)
+        start = K.gripper_tasks(dual_arm, plan.q[0])["swing"]
+        end = K.gripper_tasks(dual_arm, plan.q[-1])["swing"]
+        assert np.allclose(end - start, [0.15, 0, 0], atol=1e-9)
+        assert np.allclose(plan.joint_velocities[-1], 0)
+        assert [c[1:] for c in plan.gripper_commands] == [("swing", "release"), ("swing", "grasp")]
+
+
+def test_md_momentum_along_the_plan(dual_arm, dual_plans):
+    h0 = np.abs(momenta(dual_arm, dual_plans[("ramp", 0.0)])).max(axis=0)
+    h1 = momenta(dual_arm, dual_plans[("ramp", 1.0)])
+    assert np.abs(h1).max() < 1e-9 * max(1.0, h0.max())  # alpha = 1: none left
+    half = dual_plans[("ramp", 0.5)]
+    l_half = momenta(dual_arm, half)
+    # alpha = 0.5: at every tick, exactly half of the swing limb's own momentum is left.
+    lb = dual_arm.limbs["swing"]
+    for q, v, l in zip(half.q, half.v, l_half):
+        _, h_bm = M.momentum_matrices(dual_arm, q)
+        assert np.allclose(l, 0.5 * h_bm["swing"] @ v[lb.v_idx], atol=1e-12)
+    peak_half = np.abs(l_half).max(axis=0)
+    assert np.all(peak_half < 0.8 * h0) and np.all(peak_half > 0.3 * h0)
+    # The base moves only when distributing.
+    assert np.allclose(dual_plans[("ramp", 0.0)].xdot_b, 0)
+    assert np.abs(dual_plans[("ramp", 1.0)].xdot_b).max() > 1e-3
+
+
+def test_lrst_plan_reacts_less_than_the_baseline(dual_plans):
+    bl = dual_plans[("bl", 0.0)].diagnostics["swings"][0]["max_dl_lin"]
+    lrst = dual_plans[("ramp", 0.0)].diagnostics["swings"][0]
+    assert lrst["lrst_success"] and lrst["max_dl_lin"] < bl
+
+
+def test_crawl_cycle_timing_commands_and_supports(hubrobo, crawl_bl):
+    plan = crawl_bl
+    assert plan.t[-1] == pytest.approx(12.0) and np.all(np.diff(plan.t) > 0)
+    assert np.max(np.diff(plan.t)) <= 0.01 + 1e-12
+    cmds = plan.gripper_commands
+    assert [c[1] for c in cmds if c[2] == "release"] == ["lh", "rh", "lf", "rf"]
+    assert len([c for c in cmds if c[2] == "grasp"]) == 4
+    for (t0, l0, a), (t1, l1, b) in zip(cmds[::2], cmds[1::2]):
+        assert l0 == l1 and a == "release" and b == "grasp" and t1 - t0 == pytest.approx(1.5)
+    assert support_drift(hubrobo, plan) < 1e-3
+    assert within_limits(hubrobo, plan)
+    advance = plan.q[-1][:3] - plan.q[0][:3]
+    assert np.allclose(advance, [0.08, 0, 0], atol=1e-9)
+    assert plan.ok and plan.diagnostics["verdict"] == "ok"
+
+
+def test_crawl_with_partial_distribution(hubrobo, crawl_ramp, crawl_bl):
+    plan = crawl_ramp
+    assert support_drift(hubrobo, plan) < 1e-3 and within_limits(hubrobo, plan)
+    assert all(s["lrst_success"] for s in plan.diagnostics["swings"])
+    assert plan.t[-1] == pytest.approx(12.0)
+    # Peak planned reaction per swing below the baseline's.
+    for ours, base in zip(plan.diagnostics["swings"], crawl_bl.diagnostics["swings"]):
+        assert ours["max_dl_lin"] < base["max_dl_lin"]
+    assert min(plan.diagnostics["min_manipulability"].values()) > 0
+
+
+def test_singular_plans_are_flagged(dual_arm):
+    with pytest.warns(RuntimeWarning, match="singular"):
+        plan = P.plan_single_step(dual_arm, method="bl", singular_threshold=1.0)
+    assert not plan.ok and plan.diagnostics["verdict"] == "singular"
+    assert plan.diagnostics["singular_limbs"]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(step=SingleStep(swing_time=-2.0)), "swing_time"),
+    (dict(alpha=1.5), "alpha"), (dict(alpha=-0.1), "alpha"),
+    (dict(method="xx"), "method"),
+    (dict(step=SingleStep(stride=0.6)), "goal"),
+    (dict(step=SingleStep(limb="nope")), "limb"),
+])
+def test_plan_bad_parameters(dual_arm, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        P.plan_single_step(dual_arm, **kwargs)
+
+
+def test_crawl_bad_parameters(hubrobo, dual_arm):
+    with pytest.raises(ValueError, match="base_time"):
+        P.plan_crawl(hubrobo, CrawlGait(base_time=-1.5), method="bl")
+    with pytest.raises(ValueError, match="no time for the swing"):
+        P.plan_crawl(hubrobo, CrawlGait(lift_time=0.8), method="bl")
+    with pytest.raises(ValueError, match="order"):
+        P.plan_crawl(hubrobo, CrawlGait(order=("lh", "lh")), method="bl")
+    with pytest.raises(ValueError, match="goal"):
+        P.plan_crawl(hubrobo, CrawlGait(stride=0.5), method="bl")
+    with pytest.raises(ValueError, match="legged"):
+        P.plan_crawl(dual_arm)
