@@ -137,7 +137,8 @@ class SymbolicLimb:
             s = local[1] - geo.l3 * ca.sin(phi)
             la, lb = geo.l1, geo.l2
         c = (r * r + s * s - la * la - lb * lb) / (2.0 * la * lb)
-        tb = knee * ca.acos(c)
+        # Clamped so that a trial point out of reach gives finite numbers; callers bound c.
+        tb = knee * ca.acos(ca.fmin(ca.fmax(c, -1.0), 1.0))
         ta = ca.atan2(s, r) - ca.atan2(lb * ca.sin(tb), la + lb * ca.cos(tb))
         if not self.planar:
             return ca.vertcat(q1, ta, tb), c
@@ -168,6 +169,7 @@ class SymbolicLimb:
 
     def ik(self, rot_b, pos_b, target):
         """(phi, c): joint angles on the reference branch for a world task target, and the
-        elbow cosine c (the target is reachable iff -1 <= c <= 1)."""
+        elbow cosine c (the target is reachable iff -1 <= c <= 1; beyond, phi is that of
+        the nearest reachable elbow angle)."""
         phi, c = self._ik_raw(rot_b, pos_b, target, self.branch)
         return phi + ca.DM(self.offset), c

@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-SUITES = ()  # module names under ramp_bringup_scripts.bench, added as the suites land
+SUITES = ("planner",)  # module names under ramp_bringup_scripts.bench, added as the suites land
 
 
 def main(args=None) -> int:

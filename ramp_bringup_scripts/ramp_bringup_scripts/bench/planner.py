@@ -1,0 +1,181 @@
+"""Planner benchmarks: LRST (CasADi + IPOPT, exact derivatives) against the lab's published
+approach (derivative-free BOBYQA from NLopt, xtol_rel 1e-4, maxeval 1000, over the same
+sampled cost with finite-differenced joint velocities and momentum), one MD tick, and a
+whole crawl-gait cycle.
+
+Fair fight: BOBYQA's cost is a CasADi SX function evaluated by CasADi's compiled virtual
+machine, the same machinery that evaluates IPOPT's functions; the Python callback overhead
+NLopt adds per evaluation is measured and removed from BOBYQA's time. Both answers are scored
+by one function (lrst.score_swing: exact dL/dt on the same samples).
+"""
+from __future__ import annotations
+
+import statistics
+import time
+import warnings
+
+import casadi as ca
+import nlopt
+import numpy as np
+
+from ramp_planner import bezier, distribution, kinematics, lrst, plan
+from ramp_planner.gait import CrawlGait
+from ramp_planner.robots import load_robot
+from ramp_planner.symbolic import SymbolicLimb, base_pose, rest_mass_moment
+
+
+def _fd(x, dt):
+    """np.gradient along columns for CasADi: central inside, one-sided at the ends."""
+    n = x.shape[1]
+    cols = [(x[:, 1] - x[:, 0]) / dt]
+    cols += [(x[:, k + 1] - x[:, k - 1]) / (2 * dt) for k in range(1, n - 1)]
+    cols += [(x[:, n - 1] - x[:, n - 2]) / dt]
+    return ca.horzcat(*cols)
+
+
+def lab_cost_function(robot, limb, n, period, weights, penalty=1e3):
+    """The lab's cost as a CasADi SX function of (a3, a4; start, goal, h, R_b, p_b, rest):
+    IK at every sample, finite-differenced joint velocities and momentum rate, exact max
+    and mean over the samples, and a penalty per radian of joint-limit violation or unit of
+    elbow cosine beyond reach (the lab's IK-failure cost)."""
+    sym = SymbolicLimb(robot, limb)
+    lb = robot.limbs[limb]
+    a3, a4 = ca.SX.sym("a3", 3), ca.SX.sym("a4", 3)
+    start, goal, h = ca.SX.sym("start", 3), ca.SX.sym("goal", 3), ca.SX.sym("h")
+    rot, pos, rest = ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("rest", 3)
+    dt = period / n
+    b0 = bezier.bernstein(bezier.LRST_DEGREE, np.arange(n + 1) / n)
+    ctrl = bezier.lrst_control_points(start.T, goal.T, a3.T, a4.T)
+    xs = (ca.DM(b0) @ ctrl).T
+    phis, viol = [], 0
+    for k in range(n + 1):
+        phi_c, c = sym.ik(rot, pos, xs[:, k])
+        viol += ca.fmax(ca.fabs(c) - 1, 0)
+        phis.append(phi_c)
+        viol += ca.sum1(ca.fmax(ca.DM(lb.lower) - phi_c, 0) + ca.fmax(phi_c - ca.DM(lb.upper), 0))
+    phi = ca.horzcat(*phis)
+    phid = _fd(phi, dt)
+    ph, phd = ca.SX.sym("ph", 3), ca.SX.sym("phd", 3)
+    mom_f = ca.Function("mom", [rot, pos, rest, ph, phd], [sym.momentum(rot, pos, rest, ph, phd)])
+    mom = ca.horzcat(*[mom_f(rot, pos, rest, phi[:, k], phid[:, k]) for k in range(n + 1)])
+    ldot = _fd(mom, dt)
+    lin = [i for i, r in enumerate(robot.rows) if r < 3]
+    ang = [i for i, r in enumerate(robot.rows) if r >= 3]
+    z = ((xs - ca.repmat(start, 1, n + 1)).T @ ca.DM(robot.surface_normal)).T
+    w = weights.vector()
+    cost = (w[0] * ca.mmax(ca.sqrt(ca.sum1(ldot[lin, :] ** 2)))
+            + w[1] * ca.mmax(ca.sqrt(ca.sum1(ldot[ang, :] ** 2)))
+            + w[2] * ca.fabs(h - ca.mmax(z)) + w[3] * ca.fabs(h - ca.sum2(z) / (n + 1))
+            + penalty * viol)
+    return ca.Function("lab_cost", [ca.vertcat(a3, a4), start, goal, h, rot, pos, rest], [cost])
+
+
+def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
+    n = lrst.n_samples(period)
+    f = lab_cost_function(robot, limb, n, period, weights)
+    rot, pos = base_pose(robot, q)
+    rest = rest_mass_moment(robot, q, limb)
+    args = (start, goal, height, rot, pos, rest)
+    a3, a4 = bezier.lrst_initial_guess(start, goal, height, robot.surface_normal)
+    x0 = np.concatenate([a3, a4])
+    # Compiled time per evaluation (no Python in the loop): one mapped call over 200 points.
+    pts = x0[:, None] + 0.005 * np.random.default_rng(0).normal(size=(6, 200))
+    fmap = f.map(200)
+    fmap(pts, *args)
+    tic = time.perf_counter()
+    fmap(pts, *args)
+    t_eval = (time.perf_counter() - tic) / 200
+    calls = [0]
+
+    def objective(x, grad):
+        calls[0] += 1
+        return float(f(x, *args))
+
+    # Python overhead of one callback (the wrapper and the DM conversion, not the algorithm).
+    tic = time.perf_counter()
+    for _ in range(200):
+        objective(x0, None)
+    t_callback = (time.perf_counter() - tic) / 200
+    calls[0] = 0
+    opt = nlopt.opt(nlopt.LN_BOBYQA, 6)
+    opt.set_min_objective(objective)
+    opt.set_xtol_rel(1e-4)
+    opt.set_maxeval(1000)
+    opt.set_lower_bounds(x0 - 0.2)
+    opt.set_upper_bounds(x0 + 0.2)
+    tic = time.perf_counter()
+    x_bob = opt.optimize(x0)
+    t_bob_wall = time.perf_counter() - tic
+    evals = calls[0]
+    t_bob = max(t_bob_wall - evals * t_callback, 0.0) + evals * t_eval
+
+    lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start)  # warm cache
+    times, res = [], None
+    for _ in range(3):
+        res = lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start)
+        times.append(res.solve_time_s)
+    t_lrst = statistics.median(times)
+    iters = res.iterations
+    bob_swing = lrst.BezierSwing(bezier.lrst_control_points(start, goal, x_bob[:3], x_bob[3:]),
+                                 period)
+    s_ours = lrst.score_swing(robot, q, limb, res.swing, height, weights)
+    s_bob = lrst.score_swing(robot, q, limb, bob_swing, height, weights)
+    print(f"  swing {robot.name}/{limb}: stride {np.linalg.norm(goal - start):.3f} m, "
+          f"height {height} m, period {period} s, {n + 1} samples")
+    print(f"  BOBYQA : {evals} evaluations, {t_eval * 1e6:.1f} us per compiled evaluation "
+          f"(+{(t_callback - t_eval) * 1e6:.1f} us Python callback, removed), "
+          f"{t_bob * 1e3:.1f} ms total ({t_bob_wall * 1e3:.1f} ms wall), "
+          f"status {opt.last_optimize_result()}")
+    print(f"  LRST   : IPOPT {res.status}, {iters} iterations, {t_lrst * 1e3:.1f} ms "
+          f"({t_lrst / max(iters, 1) * 1e3:.2f} ms per iteration)")
+    for name, s in (("BOBYQA", s_bob), ("LRST", s_ours)):
+        print(f"  score {name:6s}: cost {s['cost']:.5f} (max|dL_lin/dt| {s['max_dl_lin']:.4f} N, "
+              f"max|dL_ang/dt| {s['max_dl_ang']:.5f} N m, |h-max z| {s['h_max_err'] * 1e3:.3f} mm,"
+              f" |h-mean z| {s['h_mean_err'] * 1e3:.2f} mm), joint margin "
+              f"{np.degrees(s['limit_margin']):.1f} deg")
+    print(f"  lab's FD cost at the optima: BOBYQA {float(f(x_bob, *args)):.5f}, "
+          f"LRST {float(f(np.concatenate([res.swing.points[3], res.swing.points[4]]), *args)):.5f}")
+    return t_bob / t_lrst, s_ours["cost"] / s_bob["cost"]
+
+
+def md_tick_us(robot, n=3000):
+    q = robot.stance_q()
+    data = robot.new_data()
+    v = np.array([0.05, 0.0, 0.03])
+    for _ in range(100):
+        distribution.md_tick(robot, q, "lh", v, 0.5, data)
+    samples = []
+    for _ in range(5):
+        tic = time.perf_counter()
+        for _ in range(n // 5):
+            distribution.md_tick(robot, q, "lh", v, 0.5, data)
+        samples.append((time.perf_counter() - tic) / (n // 5))
+    return statistics.median(samples) * 1e6
+
+
+def run() -> dict:
+    hub = load_robot("hubrobo")
+    gait = CrawlGait()
+    q = hub.stance_q()
+    start = kinematics.gripper_tasks(hub, q)["lh"] + gait.lift * hub.surface_normal
+    goal = start + gait.stride * np.array(gait.direction)
+    print("LRST vs BOBYQA (the gait's first swing, HubRobo lh):")
+    speedup, ratio = bobyqa_vs_lrst(hub, q, "lh", start, goal, gait.step_height,
+                                    gait.swing_time, lrst.LrstWeights())
+    tick = md_tick_us(hub)
+    print(f"MD tick (HubRobo, 1 swing + 3 support legs): {tick:.1f} us")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tic = time.perf_counter()
+        plan.plan_crawl(hub, gait, method="ramp", alpha=0.5)  # caches warm from above
+        first = time.perf_counter() - tic
+        tic = time.perf_counter()
+        p = plan.plan_crawl(hub, gait, method="ramp", alpha=0.5)
+        cycle = time.perf_counter() - tic
+    solves = [s["lrst_solve_s"] for s in p.diagnostics["swings"]]
+    print(f"crawl cycle (ramp, alpha 0.5, {len(p.t)} ticks): {cycle * 1e3:.0f} ms "
+          f"(first run {first * 1e3:.0f} ms); LRST solves "
+          f"{', '.join(f'{s * 1e3:.0f}' for s in solves)} ms; verdict {p.diagnostics['verdict']}")
+    return {"lrst_speedup_vs_bobyqa": speedup, "lrst_cost_ratio_vs_bobyqa": ratio,
+            "lrst_solve_ms_median": statistics.median(solves) * 1e3, "md_tick_us": tick,
+            "plan_cycle_ms": cycle * 1e3}
