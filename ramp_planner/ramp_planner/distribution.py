@@ -53,6 +53,16 @@ def damped_pinv(j: np.ndarray, eps: float = DLS_EPS, lam_max: float = DLS_LAMBDA
     return (vt.T * inv) @ u.T, s_min
 
 
+def damped_pinv_batch(j: np.ndarray, eps: float = DLS_EPS, lam_max: float = DLS_LAMBDA_MAX
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """damped_pinv of a stack of square matrices (k x n x n) in one batched SVD."""
+    u, s, vt = np.linalg.svd(j)
+    s_min = s[:, -1]
+    lam2 = np.where(s_min >= eps, 0.0, (1.0 - (s_min / eps) ** 2) * lam_max ** 2)
+    inv = s / (s * s + lam2[:, None])
+    return (vt.transpose(0, 2, 1) * inv[:, None, :]) @ u.transpose(0, 2, 1), s_min
+
+
 @dataclass
 class Tick:
     """One tick's velocities: base (world axes) and per-limb joints, with diagnostics."""
@@ -73,16 +83,24 @@ class _Kin:
         model = robot.model
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        tmap = base_velocity_map(robot, q)
-        rows = task_rows(robot)
-        self.jb, self.jm = {}, {}
-        for name, lb in robot.limbs.items():
-            jac = pin.getFrameJacobian(model, data, lb.frame_id, _LWA)[rows]
-            self.jb[name] = jac[:, :robot.nb] @ tmap
-            self.jm[name] = jac[:, lb.v_idx]
+        rot_t = robot.base_placement(q).rotation.T
+        tmap = np.zeros((6, 6))
+        tmap[:3, :3] = tmap[3:, 3:] = rot_t
+        if robot.nb != 6:
+            tmap = tmap[np.ix_(robot.rows, robot.rows)]
+        rows, nb = task_rows(robot), robot.nb
+        jacs = np.stack([pin.getFrameJacobian(model, data, lb.frame_id, _LWA)[rows]
+                         for lb in robot.limbs.values()])
+        v_idx = np.stack([lb.v_idx for lb in robot.limbs.values()])
+        self.jb_all = jacs[:, :, :nb] @ tmap  # limbs x task x nb
+        self.jm_all = np.take_along_axis(jacs, v_idx[:, None, :], axis=2)  # limbs x task x 3
         ag = pin.computeCentroidalMap(model, data, q)[robot.rows]
-        self.hb = ag[:, :robot.nb] @ tmap
-        self.hbm = {n: ag[:, lb.v_idx] for n, lb in robot.limbs.items()}
+        self.hb = ag[:, :nb] @ tmap
+        self.hbm_all = ag[:, v_idx].transpose(1, 0, 2)  # limbs x nb x 3
+        names = robot.limb_names
+        self.jb = dict(zip(names, self.jb_all))
+        self.jm = dict(zip(names, self.jm_all))
+        self.hbm = dict(zip(names, self.hbm_all))
 
 
 def check_alpha(alpha) -> float:
@@ -118,23 +136,24 @@ def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha:
     xdot_sw = _check_swing(robot, swing_limb, swing_velocity)
     q = robot.check_configuration(q)
     kin = _Kin(robot, q, robot.new_data() if data is None else data)
-    pinvs, sig = {}, {}
-    for name in robot.limbs:
-        pinvs[name], sig[name] = damped_pinv(kin.jm[name], eps, lam_max)
-    phid_sw0 = pinvs[swing_limb] @ xdot_sw
+    names = robot.limb_names
+    k_sw = names.index(swing_limb)
+    pinv, s_min = damped_pinv_batch(kin.jm_all, eps, lam_max)
+    phid_sw0 = pinv[k_sw] @ xdot_sw
     l_sw = kin.hbm[swing_limb] @ phid_sw0
-    sup = [n for n in robot.limbs if n != swing_limb]
     # Each limb's joint velocity per unit base velocity: -J^+ J_b.
-    coupling = {n: -pinvs[n] @ kin.jb[n] for n in robot.limbs}
-    w_sw = alpha if swing_coupling == "alpha" else 1.0
-    h_eff = kin.hb + w_sw * kin.hbm[swing_limb] @ coupling[swing_limb] \
-        + sum(kin.hbm[n] @ coupling[n] for n in sup)
+    coupling = -pinv @ kin.jb_all
+    weight = np.ones(len(names))
+    weight[k_sw] = alpha if swing_coupling == "alpha" else 1.0
+    h_eff = kin.hb + np.tensordot(weight, kin.hbm_all @ coupling, axes=1)
     try:
         xdot_b = -alpha * np.linalg.solve(h_eff, l_sw)
     except np.linalg.LinAlgError:
         xdot_b = -alpha * np.linalg.lstsq(h_eff, l_sw, rcond=None)[0]
-    vel = {n: coupling[n] @ xdot_b for n in sup}
-    vel[swing_limb] = phid_sw0 + coupling[swing_limb] @ xdot_b
+    joint = coupling @ xdot_b
+    joint[k_sw] += phid_sw0
+    vel = {n: joint[k] for k, n in enumerate(names)}
+    sig = {n: float(s_min[k]) for k, n in enumerate(names)}
     return Tick(xdot_b, vel, sig, any(s < eps for s in sig.values()))
 
 
