@@ -18,7 +18,8 @@ parameter s* with z(s*) >= z_k for all k (so z(s*) lies between the sampled and 
 maximum of the polynomial, a few micrometres apart at dt = 0.01 s).
 
 One IPOPT problem is built per (robot, limb, N, reference branch) and cached; a solve only
-changes its parameters (start, goal, height, period, base pose, weights).
+changes its parameters (start, goal, height, period, base pose, weights). The per-sample
+function and its Jacobian run as compiled C (compiled.py) when a C compiler is available.
 """
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ from . import bezier
 from . import kinematics as K
 from .robots import Robot
 from .swing import BezierSwing, ViaPointSwing, baseline_swing, check_swing_inputs
+from .compiled import compile_function
 from .symbolic import SymbolicLimb, base_pose, rest_mass_moment
 
 SAMPLE_DT = 0.01  # s, the lab's cost sampling
@@ -105,23 +107,26 @@ class LrstProblem:
         self.robot, self.limb, self.n = robot, limb, n
         self.sym = SymbolicLimb(robot, limb, q_ref)
         self.sample = sample_function(self.sym)
+        fast = compile_function(self.sample)
+        self.compiled = fast is not self.sample
+        sx = ca.MX if self.compiled else ca.SX  # an external function needs an MX graph
         lb = robot.limbs[limb]
         s = np.arange(n + 1) / n
         b0, b1, b2 = (bezier.bernstein(bezier.LRST_DEGREE, s, k) for k in (0, 1, 2))
         self.normal = robot.surface_normal
         lin, ang = _split_rows(robot)
 
-        a3, a4, s_star = ca.SX.sym("a3", 3), ca.SX.sym("a4", 3), ca.SX.sym("s_star")
-        eps = ca.SX.sym("eps", 4)  # s_lin, s_ang, e_max, e_mean
-        start, goal = ca.SX.sym("start", 3), ca.SX.sym("goal", 3)
-        h, period = ca.SX.sym("h"), ca.SX.sym("T")
-        rot, pos, rest = ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("rest", 3)
-        w = ca.SX.sym("w", 4)
+        a3, a4, s_star = sx.sym("a3", 3), sx.sym("a4", 3), sx.sym("s_star")
+        eps = sx.sym("eps", 4)  # s_lin, s_ang, e_max, e_mean
+        start, goal = sx.sym("start", 3), sx.sym("goal", 3)
+        h, period = sx.sym("h"), sx.sym("T")
+        rot, pos, rest = sx.sym("R", 3, 3), sx.sym("p", 3), sx.sym("rest", 3)
+        w = sx.sym("w", 4)
         ctrl = bezier.lrst_control_points(start.T, goal.T, a3.T, a4.T)  # 8 x 3
         xs = (ca.DM(b0) @ ctrl).T
         xds = (ca.DM(b1) @ ctrl).T / period
         xdds = (ca.DM(b2) @ ctrl).T / period ** 2
-        fmap = self.sample.map(n + 1)
+        fmap = fast.map(n + 1)
         ldot, phi, c = fmap(xs, xds, xdds, ca.repmat(rot, 1, n + 1), ca.repmat(pos, 1, n + 1),
                             ca.repmat(rest, 1, n + 1))
         normal = ca.DM(self.normal)
@@ -156,7 +161,7 @@ class LrstProblem:
                 # L-BFGS: the exact Hessian of 2 x (N+1) epigraph rows costs more than the
                 # iterations it saves; the gradients and Jacobians stay exact.
                 "ipopt.hessian_approximation": "limited-memory",
-                "expand": True, "error_on_fail": False}
+                "expand": not self.compiled, "error_on_fail": False}
         self.solver = ca.nlpsol("lrst", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)},
                                 opts)
         self.profile = ca.Function("profile", [x, p], [ldot, phi, c, z])

@@ -3,8 +3,8 @@ approach (derivative-free BOBYQA from NLopt, xtol_rel 1e-4, maxeval 1000, over t
 sampled cost with finite-differenced joint velocities and momentum), one MD tick, and a
 whole crawl-gait cycle.
 
-Fair fight: BOBYQA's cost is a CasADi SX function evaluated by CasADi's compiled virtual
-machine, the same machinery that evaluates IPOPT's functions; the Python callback overhead
+Fair fight: BOBYQA's cost is a CasADi function compiled to C by compiled.py, the same
+machinery that compiles LRST's per-sample function for IPOPT; the Python callback overhead
 NLopt adds per evaluation is measured and removed from BOBYQA's time. Both answers are scored
 by one function (lrst.score_swing: exact dL/dt on the same samples).
 """
@@ -20,6 +20,7 @@ import numpy as np
 
 from ramp_planner import bezier, distribution, kinematics, lrst, plan
 from ramp_planner.gait import CrawlGait
+from ramp_planner.compiled import compile_function
 from ramp_planner.robots import load_robot
 from ramp_planner.symbolic import SymbolicLimb, base_pose, rest_mass_moment
 
@@ -72,7 +73,9 @@ def lab_cost_function(robot, limb, n, period, weights, penalty=1e3):
 
 def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
     n = lrst.n_samples(period)
-    f = lab_cost_function(robot, limb, n, period, weights)
+    tic = time.perf_counter()
+    f = compile_function(lab_cost_function(robot, limb, n, period, weights), with_jacobian=False)
+    print(f"  BOBYQA's cost compiled to C in {time.perf_counter() - tic:.1f} s (cached on disk)")
     rot, pos = base_pose(robot, q)
     rest = rest_mass_moment(robot, q, limb)
     args = (start, goal, height, rot, pos, rest)
