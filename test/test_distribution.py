@@ -140,3 +140,13 @@ def test_ramp_qp_manipulability_floor_limits_the_decrease(hubrobo):
     assert free.status == "ok" and worst_free > 1e-5
     for n in supports:  # linearised: only the second-order remainder may remain
         assert decrease(tick, n) < 0.2 * worst_free
+
+
+def test_batched_damped_pinv_equals_the_single_one():
+    u, _, vt = np.linalg.svd(RNG.normal(size=(3, 3)))
+    mats = np.stack([RNG.normal(size=(3, 3)), u @ np.diag([1.0, 0.3, 0.01]) @ vt])
+    for stack in (mats[:1], mats):
+        pinv, s_min = D.damped_pinv_batch(stack)
+        for k in range(len(stack)):
+            single, s_single = D.damped_pinv(stack[k])
+            assert np.allclose(pinv[k], single) and np.isclose(s_min[k], s_single)

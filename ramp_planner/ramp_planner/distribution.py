@@ -56,6 +56,9 @@ def damped_pinv(j: np.ndarray, eps: float = DLS_EPS, lam_max: float = DLS_LAMBDA
 def damped_pinv_batch(j: np.ndarray, eps: float = DLS_EPS, lam_max: float = DLS_LAMBDA_MAX
                       ) -> tuple[np.ndarray, np.ndarray]:
     """damped_pinv of a stack of square matrices (k x n x n) in one batched SVD."""
+    s_only = np.linalg.svd(j, compute_uv=False)
+    if np.all(s_only[:, -1] >= eps):  # no damping anywhere: the plain inverse, cheaper
+        return np.linalg.inv(j), s_only[:, -1]
     u, s, vt = np.linalg.svd(j)
     s_min = s[:, -1]
     lam2 = np.where(s_min >= eps, 0.0, (1.0 - (s_min / eps) ** 2) * lam_max ** 2)
