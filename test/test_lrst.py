@@ -37,6 +37,7 @@ def test_lrst_lowers_the_reaction_of_the_baseline(hubrobo, case):
     assert ours["max_dl_lin"] < 0.9 * base["max_dl_lin"]
     assert ours["cost"] < base["cost"]
     assert abs(ours["z"].max() - HEIGHT) < 1e-4  # reaches the step height
+    assert ours["z"].min() > -1e-9  # never dips towards the surface
     assert ours["limit_margin"] >= 0 and ours["reachable"]
     # Joint limits hold on a grid 10x finer than the optimiser's, by the numeric IK.
     for t in np.linspace(0, PERIOD, 1501):
@@ -60,6 +61,17 @@ def test_exact_momentum_rate_equals_finite_differences_of_pinocchio(hubrobo, cas
         h = 1e-4
         fd = (momentum_at(t + h) - momentum_at(t - h)) / (2 * h)
         assert np.allclose(score["ldot"][k], fd, atol=2e-5 * max(1.0, np.abs(fd).max()))
+
+
+def test_lrst_steps_down_onto_a_lower_goal(hubrobo, case):
+    q, start, goal, _ = case
+    low = goal - np.array([0, 0, 0.02])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = lrst.lrst_swing(hubrobo, q, "lh", low, HEIGHT, PERIOD, start=start)
+    assert result.success
+    z = (result.swing.sample(np.linspace(0, PERIOD, 301)) - start)[:, 2]
+    assert z.min() > -0.02 - 1e-9 and abs(z.max() - HEIGHT) < 1e-4
 
 
 def test_lrst_bad_parameters(hubrobo):

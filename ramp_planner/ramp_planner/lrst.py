@@ -9,7 +9,7 @@ of eq. (3)-(4), with the lab's split of k1 into linear and angular weights, is
 
 L the swing limb's centroidal momentum with the base held still (symbolic.py) and z the
 gripper height along the surface normal above the start point; the joints stay inside their
-limits at every sample and the gripper never below its start height. For the planar limb, a3 and a4 keep the mean gripper angle of the
+limits at every sample and the gripper never below the lower of its start and goal heights. For the planar limb, a3 and a4 keep the mean gripper angle of the
 ends, so only their x, y are free. dL/dt is exact: joint velocities and accelerations follow the IK by
 forward-mode AD along the Bezier's velocity and acceleration. The max and abs terms become a
 smooth epigraph: s_lin^2 >= |dL_lin/dt_k|^2 and s_ang^2 >= |dL_ang/dt_k|^2 at every sample,
@@ -135,17 +135,21 @@ class LrstProblem:
                                   for i in range(8)]).T
         z_star = ((basis_star @ ctrl).T - start).T @ normal
         z_mean = ca.sum2(z) / (n + 1)
+        z_floor = ca.fmin(0, ca.dot(goal - start, normal))
         g_lin = ca.sum1(ldot[lin, :] ** 2) - eps[0] ** 2
         g_ang = ca.sum1(ldot[ang, :] ** 2) - eps[1] ** 2
         g = [g_lin.T, g_ang.T, (z - z_star).T,
              ca.vertcat(h - z_star - eps[2], z_star - h - eps[2],
                         h - z_mean - eps[3], z_mean - h - eps[3]),
-             ca.reshape(phi, -1, 1), c.T, z.T]
+             ca.reshape(phi, -1, 1), c.T,
+             (z - z_floor).T]
         inf = np.inf
         lo_phi = np.tile(lb.lower + _LIMIT_MARGIN, n + 1)
         hi_phi = np.tile(lb.upper - _LIMIT_MARGIN, n + 1)
-        # Last block: z_k >= 0, the gripper never dips below its (lifted) start, towards the
-        # surface: without it a swing may trade the height terms for a lower reaction.
+        # Last block: z_k >= min(0, z_goal), the gripper never dips below its lifted start or
+        # its goal, towards the surface: without it a swing may trade the height terms for a
+        # lower reaction. (Per sample: IPOPT converges in fewer iterations than with the
+        # convex-hull bound on a3, a4 alone.)
         self.lbg = np.concatenate([np.full(3 * (n + 1) + 4, -inf), lo_phi,
                                    np.full(n + 1, -1 + _REACH_MARGIN), np.zeros(n + 1)])
         self.ubg = np.concatenate([np.zeros(3 * (n + 1) + 4), hi_phi,
