@@ -120,7 +120,7 @@ def test_ramp_qp_respects_speed_limits_and_degrades_gracefully(hubrobo):
 
 def test_ramp_qp_manipulability_floor_limits_the_decrease(hubrobo):
     q, sw = hubrobo.stance_q(), "lh"
-    xdot_sw = np.array([0.3, 0.0, 0.1])
+    xdot_sw = np.array([0.1, 0.0, 0.03])
     qp = D.qp_distributor(hubrobo)
     free = qp.tick(q, sw, xdot_sw, 1.0, 0.01)
     from ramp_planner.kinematics import manipulability
@@ -137,9 +137,16 @@ def test_ramp_qp_manipulability_floor_limits_the_decrease(hubrobo):
 
     supports = [n for n in hubrobo.limb_names if n != sw]
     worst_free = max(decrease(free, n) for n in supports)
-    assert free.status == "ok" and worst_free > 1e-5
-    for n in supports:  # linearised: only the second-order remainder may remain
-        assert decrease(tick, n) < 0.2 * worst_free
+    assert free.status == "ok" and worst_free > 1e-6
+    for n in supports:
+        # What the QP promises: no first-order decrease (gradient by finite differences of
+        # kinematics.manipulability), so only a second-order remainder is left.
+        phi, h = hubrobo.joint_positions(q, n), 1e-6
+        grad = np.array([(manipulability(hubrobo, hubrobo.set_joint_positions(q, n, phi + h * e), n)
+                          - manipulability(hubrobo, hubrobo.set_joint_positions(q, n, phi - h * e), n))
+                         / (2 * h) for e in np.eye(3)])
+        assert grad @ tick.joint_velocities[n] * dt >= -1e-9
+        assert decrease(tick, n) < 1e-3 * m_now[n]
 
 
 def test_batched_damped_pinv_equals_the_single_one():

@@ -156,3 +156,23 @@ def test_crawl_bad_parameters(hubrobo, dual_arm):
         P.plan_crawl(hubrobo, CrawlGait(stride=0.5), method="bl")
     with pytest.raises(ValueError, match="legged"):
         P.plan_crawl(dual_arm)
+
+
+def test_ramp_qp_walks_where_full_distribution_hits_a_limit(hubrobo):
+    """HubRobo with alpha = 1: plain MD drives the swing leg into a joint limit (flagged,
+    truncated); ramp_qp completes the cycle inside every limit with a lower peak reaction
+    than the baseline."""
+    with pytest.warns(RuntimeWarning, match="joint_limit"):
+        fmd = P.plan_crawl(hubrobo, method="ramp", alpha=1.0)
+    assert fmd.diagnostics["verdict"] == "joint_limit" and fmd.t[-1] < 12.0
+    assert within_limits(hubrobo, fmd)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # neither a QP failure nor a flag
+        qp = P.plan_crawl(hubrobo, method="ramp_qp", alpha=1.0)
+    assert qp.ok and qp.t[-1] == pytest.approx(12.0)
+    assert within_limits(hubrobo, qp) and support_drift(hubrobo, qp) < 1e-3
+    for lb in hubrobo.limbs.values():
+        assert np.all(np.abs(qp.v[:, lb.v_idx]) <= lb.velocity_limit + 1e-9)
+    bl = P.plan_crawl(hubrobo, method="bl")
+    assert max(s["max_dl_lin"] for s in qp.diagnostics["swings"]) < \
+        0.5 * max(s["max_dl_lin"] for s in bl.diagnostics["swings"])

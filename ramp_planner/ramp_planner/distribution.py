@@ -18,7 +18,8 @@ then damping rising to lam_max as it falls to zero (robust near singularities).
 the base velocity and all joint velocities: support grippers still, the swing gripper on its
 path (equalities), minimum residual momentum H_b xdot_b + sum_sup H_bm phidot + alpha
 H_bm,sw phidot_sw (plus a tiny regularisation), subject to joint speed limits, joint limits
-over the tick (phi + dt phidot inside them) and a linearised manipulability floor per limb.
+(over the tick, and a velocity damper that slows every joint as it nears a limit) and a
+linearised manipulability floor per limb.
 Where full distribution would break a limit it removes as much momentum as the limits allow.
 """
 from __future__ import annotations
@@ -169,8 +170,10 @@ def _manipulability(jm: np.ndarray) -> float:
 class QpDistributor:
     """The constrained MD of ``ramp_qp``: one qpOASES QP per tick, built once per robot."""
 
-    def __init__(self, robot: Robot, regularisation: float = 1e-12):
+    def __init__(self, robot: Robot, regularisation: float = 1e-12, margin: float = 0.05,
+                 tau: float = 0.25):
         self.robot = robot
+        self.margin, self.tau = margin, tau  # joint-limit damper: rad, s
         self.names = robot.limb_names
         self.nx = robot.nb + 3 * len(self.names)
         self.n_eq = 3 * len(self.names)
@@ -228,8 +231,23 @@ class QpDistributor:
             if name == swing_limb:
                 lba[rows] = uba[rows] = xdot_sw
             phi = q[lb.q_idx]
-            lbx[cols] = np.minimum(np.maximum(-lb.velocity_limit, (lb.lower - phi) / dt), 0.0)
-            ubx[cols] = np.maximum(np.minimum(lb.velocity_limit, (lb.upper - phi) / dt), 0.0)
+            # Velocity damper: a joint may close the gap to (limit - margin) at most at the
+            # rate gap / tau, so the base stops pushing it towards a limit ahead of time (a
+            # per-tick bound alone lets the base drive the swing leg into a limit that its
+            # planned path then cannot leave); never faster than the speed limit, never
+            # further once inside the margin.
+            lo_m, hi_m = lb.lower + self.margin, lb.upper - self.margin
+            lbx[cols] = np.minimum(np.maximum(-lb.velocity_limit, -(phi - lo_m) / self.tau), 0.0)
+            ubx[cols] = np.maximum(np.minimum(lb.velocity_limit, (hi_m - phi) / self.tau), 0.0)
+            if name == swing_limb:
+                # The swing limb may always move as with the base still (so that no
+                # distribution stays feasible), only not faster towards a limit than that.
+                nominal = np.clip(np.linalg.lstsq(kin.jm[name], xdot_sw, rcond=None)[0],
+                                  -lb.velocity_limit, lb.velocity_limit)
+                lbx[cols] = np.minimum(lbx[cols], nominal)
+                ubx[cols] = np.maximum(ubx[cols], nominal)
+            lbx[cols] = np.maximum(lbx[cols], np.minimum((lb.lower - phi) / dt, 0.0))
+            ubx[cols] = np.minimum(ubx[cols], np.maximum((lb.upper - phi) / dt, 0.0))
             m_now = _manipulability(kin.jm[name])
             sig[name] = float(np.linalg.svd(kin.jm[name], compute_uv=False)[-1])
             row = self.n_eq + k

@@ -233,7 +233,8 @@ class _Planner:
     def finish(self) -> Plan:
         robot = self.robot
         zero = {n: np.zeros(3) for n in robot.limbs}
-        self._record(self.q, np.zeros(robot.nb), zero)  # rest at the end
+        if not self.rows_t or self.t > self.rows_t[-1] + 1e-12:  # (a failed tick is recorded)
+            self._record(self.q, np.zeros(robot.nb), zero)  # rest at the end
         lb_all = list(robot.limbs.values())
         plan = Plan(robot.name, self.method, self.alpha if self.method != "bl" else 0.0,
                     self.dt, np.array(self.rows_t), np.array(self.rows_q),
