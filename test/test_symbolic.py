@@ -1,7 +1,6 @@
 """The CasADi limb model against Pinocchio (kinematics.py, momentum.py) at random states."""
 import casadi as ca
 import numpy as np
-import pytest
 
 from ramp_planner import kinematics as K
 from ramp_planner import momentum as M

@@ -32,7 +32,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .kinematics import base_velocity_map, task_rows
+from .kinematics import task_rows
 from .robots import Robot, check_vector
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

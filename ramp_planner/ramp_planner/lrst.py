@@ -9,9 +9,9 @@ of eq. (3)-(4), with the lab's split of k1 into linear and angular weights, is
 
 L the swing limb's centroidal momentum with the base held still (symbolic.py) and z the
 gripper height along the surface normal above the start point; the joints stay inside their
-limits at every sample and the gripper never below the lower of its start and goal heights. For the planar limb, a3 and a4 keep the mean gripper angle of the
-ends, so only their x, y are free. dL/dt is exact: joint velocities and accelerations follow the IK by
-forward-mode AD along the Bezier's velocity and acceleration. The max and abs terms become a
+limits at every sample and the gripper never below the lower of its start and goal heights.
+For the planar limb, a3 and a4 keep the mean gripper angle of the ends, so only their x, y
+are free. dL/dt is exact: joint velocities and accelerations follow the IK by forward-mode AD along the Bezier's velocity and acceleration. The max and abs terms become a
 smooth epigraph: s_lin^2 >= |dL_lin/dt_k|^2 and s_ang^2 >= |dL_ang/dt_k|^2 at every sample,
 e >= +-(h - z) for the abs terms, and max_k z_k as the curve's height z(s*) at a free
 parameter s* with z(s*) >= z_k for all k (so z(s*) lies between the sampled and the true
@@ -27,6 +27,7 @@ import time
 import warnings
 import weakref
 from dataclasses import dataclass
+from math import comb
 
 import casadi as ca
 import numpy as np
@@ -131,8 +132,9 @@ class LrstProblem:
                             ca.repmat(rest, 1, n + 1))
         normal = ca.DM(self.normal)
         z = ((xs - ca.repmat(start, 1, n + 1)).T @ normal).T  # 1 x (N+1), linear in a3, a4
-        basis_star = ca.vertcat(*[bezier_comb(7, i) * s_star ** i * (1 - s_star) ** (7 - i)
-                                  for i in range(8)]).T
+        deg = bezier.LRST_DEGREE
+        basis_star = ca.vertcat(*[float(comb(deg, i)) * s_star ** i * (1 - s_star) ** (deg - i)
+                                  for i in range(deg + 1)]).T
         z_star = ((basis_star @ ctrl).T - start).T @ normal
         z_mean = ca.sum2(z) / (n + 1)
         z_floor = ca.fmin(0, ca.dot(goal - start, normal))
@@ -196,11 +198,6 @@ class LrstProblem:
         elapsed = time.perf_counter() - tic
         x = np.array(sol["x"]).reshape(-1)
         return x[:3], x[3:6], self.solver.stats(), elapsed
-
-
-def bezier_comb(n: int, i: int) -> float:
-    from math import comb
-    return float(comb(n, i))
 
 
 _CACHE: "weakref.WeakKeyDictionary[Robot, dict]" = weakref.WeakKeyDictionary()

@@ -14,12 +14,11 @@ per swing, each limb's minimum manipulability and joint-limit margin, the suppor
 largest distance from their contact points, and a verdict: "ok", "singular" (a limb's
 smallest singular value fell below singular_threshold: the plan is returned but flagged, with
 a warning), "speed_limit" (a joint velocity beyond its limit: flagged likewise; plain MD
-does not bound speeds, ramp_qp does) or "joint_limit" (IK found no admissible solution: the plan stops at the last
-admissible tick, flagged, with a warning).
+does not bound speeds, ramp_qp does) or "joint_limit" (IK found no admissible solution: the
+plan stops at the last admissible tick, flagged, with a warning).
 """
 from __future__ import annotations
 
-import time
 import warnings
 from dataclasses import dataclass, field
 
@@ -301,7 +300,8 @@ def diagnose(robot: Robot, plan: Plan, swings, singular_threshold: float) -> dic
                                                                      lb.upper - phi))))
             if grasped[name]:
                 ref = contact_pts.setdefault(name, tasks[name])
-                drift = max(drift, float(np.linalg.norm((tasks[name] - ref)[:2 if robot.root != "free_flyer" else 3])))
+                pos_rows = 3 if robot.root == "free_flyer" else 2  # position, not the angle
+                drift = max(drift, float(np.linalg.norm((tasks[name] - ref)[:pos_rows])))
     per_swing = []
     for sw in swings:
         mask = (plan.t >= sw["t0"]) & (plan.t <= sw["t1"])
