@@ -11,7 +11,8 @@ L the swing limb's centroidal momentum with the base held still (symbolic.py) an
 gripper height along the surface normal above the start point; the joints stay inside their
 limits at every sample and the gripper never below the lower of its start and goal heights.
 For the planar limb, a3 and a4 keep the mean gripper angle of the ends, so only their x, y
-are free. dL/dt is exact: joint velocities and accelerations follow the IK by forward-mode AD along the Bezier's velocity and acceleration. The max and abs terms become a
+are free. dL/dt is exact: joint velocities and accelerations follow the IK by forward-mode AD
+along the Bezier's velocity and acceleration. The max and abs terms become a
 smooth epigraph: s_lin^2 >= |dL_lin/dt_k|^2 and s_ang^2 >= |dL_ang/dt_k|^2 at every sample,
 e >= +-(h - z) for the abs terms, and max_k z_k as the curve's height z(s*) at a free
 parameter s* with z(s*) >= z_k for all k (so z(s*) lies between the sampled and the true
