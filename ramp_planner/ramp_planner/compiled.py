@@ -30,16 +30,11 @@ def compile_function(f: ca.Function, with_jacobian: bool = True) -> ca.Function:
     if compiler is None:
         return f
     with tempfile.TemporaryDirectory() as tmp:
-        cwd = os.getcwd()
-        try:
-            os.chdir(tmp)  # CodeGenerator writes into the working directory
-            cg = ca.CodeGenerator(f"{f.name()}.c")
-            cg.add(f)
-            if with_jacobian:
-                cg.add(f.jacobian())
-            cg.generate()
-        finally:
-            os.chdir(cwd)
+        cg = ca.CodeGenerator(f"{f.name()}.c")
+        cg.add(f)
+        if with_jacobian:
+            cg.add(f.jacobian())
+        cg.generate(tmp + os.sep)
         source = Path(tmp, f"{f.name()}.c").read_text()
     digest = hashlib.sha256(source.encode()).hexdigest()[:16]
     lib = cache_dir() / f"{f.name()}_{digest}.so"
