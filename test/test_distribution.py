@@ -157,3 +157,21 @@ def test_batched_damped_pinv_equals_the_single_one():
         for k in range(len(stack)):
             single, s_single = D.damped_pinv(stack[k])
             assert np.allclose(pinv[k], single) and np.isclose(s_min[k], s_single)
+
+
+def test_one_pass_kinematics_equal_the_foundation(robot):
+    """The MD tick's one-pass Jacobians and momentum matrices against kinematics.py and
+    momentum.py, at random states."""
+    from ramp_planner import kinematics as K
+    from test_kinematics import random_state
+    rng = np.random.default_rng(78)
+    for _ in range(10):
+        q = random_state(robot, rng)
+        kin = D._Kin(robot, q, robot.new_data())
+        h_b, h_bm = M.momentum_matrices(robot, q)
+        assert np.allclose(kin.hb, h_b, atol=1e-12)
+        for name in robot.limb_names:
+            j_b, j_m = K.gripper_jacobians(robot, q, name)
+            assert np.allclose(kin.jb[name], j_b, atol=1e-12)
+            assert np.allclose(kin.jm[name], j_m, atol=1e-12)
+            assert np.allclose(kin.hbm[name], h_bm[name], atol=1e-12)

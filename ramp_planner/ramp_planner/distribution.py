@@ -78,6 +78,24 @@ class Tick:
     status: str = "ok"
 
 
+class _Layout:
+    """Index structures of a robot's limbs, computed once (the MD tick is hot)."""
+
+    def __init__(self, robot: Robot):
+        rows = task_rows(robot)
+        self.rows = slice(0, 3) if np.array_equal(rows, np.arange(3)) else rows
+        self.frames = [lb.frame_id for lb in robot.limbs.values()]
+        self.v_idx = np.stack([lb.v_idx for lb in robot.limbs.values()])
+        n = len(self.frames)
+        # Limb k's joints are columns nb + 3k .. nb + 3k + 2 (robots.py builds them so): its
+        # J_m is then the k-th diagonal block.
+        self.blocks = np.array_equal(self.v_idx.reshape(-1), robot.nb + np.arange(3 * n))
+        self.diag = np.arange(n)
+
+
+_LAYOUT: "weakref.WeakKeyDictionary[Robot, _Layout]" = weakref.WeakKeyDictionary()
+
+
 class _Kin:
     """Jacobians (J_b, J_m per limb) and H_b, H_bm of one configuration, from one pass of
     Pinocchio (the same quantities as kinematics.gripper_jacobians and
@@ -85,26 +103,41 @@ class _Kin:
 
     def __init__(self, robot: Robot, q: np.ndarray, data):
         model = robot.model
+        lay = _LAYOUT.get(robot)
+        if lay is None:
+            lay = _LAYOUT[robot] = _Layout(robot)
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         rot_t = robot.base_placement(q).rotation.T
         tmap = np.zeros((6, 6))
         tmap[:3, :3] = tmap[3:, 3:] = rot_t
-        if robot.nb != 6:
+        nb, n = robot.nb, len(lay.frames)
+        if nb != 6:
             tmap = tmap[np.ix_(robot.rows, robot.rows)]
-        rows, nb = task_rows(robot), robot.nb
-        jacs = np.stack([pin.getFrameJacobian(model, data, lb.frame_id, _LWA)[rows]
-                         for lb in robot.limbs.values()])
-        v_idx = np.stack([lb.v_idx for lb in robot.limbs.values()])
+        jacs = np.array([pin.getFrameJacobian(model, data, f, _LWA)[lay.rows] for f in lay.frames])
         self.jb_all = jacs[:, :, :nb] @ tmap  # limbs x task x nb
-        self.jm_all = np.take_along_axis(jacs, v_idx[:, None, :], axis=2)  # limbs x task x 3
         ag = pin.computeCentroidalMap(model, data, q)[robot.rows]
         self.hb = ag[:, :nb] @ tmap
-        self.hbm_all = ag[:, v_idx].transpose(1, 0, 2)  # limbs x nb x 3
-        names = robot.limb_names
-        self.jb = dict(zip(names, self.jb_all))
-        self.jm = dict(zip(names, self.jm_all))
-        self.hbm = dict(zip(names, self.hbm_all))
+        if lay.blocks:
+            self.jm_all = jacs[:, :, nb:].reshape(n, 3, n, 3)[lay.diag, :, lay.diag]
+            self.hbm_all = ag[:, nb:].reshape(nb, n, 3).transpose(1, 0, 2)
+        else:
+            self.jm_all = np.take_along_axis(jacs, lay.v_idx[:, None, :], axis=2)
+            self.hbm_all = ag[:, lay.v_idx].transpose(1, 0, 2)  # limbs x nb x 3
+        self.names = robot.limb_names
+
+    # Per-limb views, for callers that want names.
+    @property
+    def jb(self):
+        return dict(zip(self.names, self.jb_all))
+
+    @property
+    def jm(self):
+        return dict(zip(self.names, self.jm_all))
+
+    @property
+    def hbm(self):
+        return dict(zip(self.names, self.hbm_all))
 
 
 def check_alpha(alpha) -> float:
@@ -144,7 +177,7 @@ def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha:
     k_sw = names.index(swing_limb)
     pinv, s_min = damped_pinv_batch(kin.jm_all, eps, lam_max)
     phid_sw0 = pinv[k_sw] @ xdot_sw
-    l_sw = kin.hbm[swing_limb] @ phid_sw0
+    l_sw = kin.hbm_all[k_sw] @ phid_sw0
     # Each limb's joint velocity per unit base velocity: -J^+ J_b.
     coupling = -pinv @ kin.jb_all
     weight = np.ones(len(names))
@@ -225,9 +258,9 @@ class QpDistributor:
         sig = {}
         for k, name in enumerate(self.names):
             lb, cols = robot.limbs[name], self._cols(name)
-            mmat[:, cols] = kin.hbm[name] * (alpha if name == swing_limb else 1.0)
+            mmat[:, cols] = kin.hbm_all[k] * (alpha if name == swing_limb else 1.0)
             rows = slice(3 * k, 3 * k + 3)
-            a[rows, :nb], a[rows, cols] = kin.jb[name], kin.jm[name]
+            a[rows, :nb], a[rows, cols] = kin.jb_all[k], kin.jm_all[k]
             if name == swing_limb:
                 lba[rows] = uba[rows] = xdot_sw
             phi = q[lb.q_idx]
@@ -242,14 +275,14 @@ class QpDistributor:
             if name == swing_limb:
                 # The swing limb may always move as with the base still (so that no
                 # distribution stays feasible), only not faster towards a limit than that.
-                nominal = np.clip(np.linalg.lstsq(kin.jm[name], xdot_sw, rcond=None)[0],
+                nominal = np.clip(np.linalg.lstsq(kin.jm_all[k], xdot_sw, rcond=None)[0],
                                   -lb.velocity_limit, lb.velocity_limit)
                 lbx[cols] = np.minimum(lbx[cols], nominal)
                 ubx[cols] = np.maximum(ubx[cols], nominal)
             lbx[cols] = np.maximum(lbx[cols], np.minimum((lb.lower - phi) / dt, 0.0))
             ubx[cols] = np.minimum(ubx[cols], np.maximum((lb.upper - phi) / dt, 0.0))
-            m_now = _manipulability(kin.jm[name])
-            sig[name] = float(np.linalg.svd(kin.jm[name], compute_uv=False)[-1])
+            m_now = _manipulability(kin.jm_all[k])
+            sig[name] = float(np.linalg.svd(kin.jm_all[k], compute_uv=False)[-1])
             row = self.n_eq + k
             if manipulability_floor > 0:
                 a[row, cols] = dt * self._manip_gradient(q, name)

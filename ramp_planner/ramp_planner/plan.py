@@ -220,7 +220,8 @@ class _Planner:
                 return False
             xdot_b = np.concatenate([dp * ds, rot @ dw * ds])[robot.rows]
             kin = D._Kin(robot, q, self.data)
-            vel = {n_: -D.damped_pinv(kin.jm[n_])[0] @ kin.jb[n_] @ xdot_b for n_ in robot.limbs}
+            jm, jb = kin.jm, kin.jb
+            vel = {n_: -D.damped_pinv(jm[n_])[0] @ jb[n_] @ xdot_b for n_ in robot.limbs}
             self.q = q
             if k < n:
                 self._record(q, xdot_b, vel)
