@@ -30,8 +30,12 @@ $(VENV)/.packages-installed: $(VENV)/.requirements-installed $(PACKAGE_FILES)
 	rm -rf $(addsuffix /build,$(PACKAGES)) $(addsuffix /*.egg-info,$(PACKAGES))
 	touch $@
 
+# Until the scenario runner lands: the models, then two of the paper's cases planned offline
+# by the planning core and executed in the simulator core.
 demo: setup
 	$(VENV)/lib/ramp_planner/describe --robot all
+	$(VENV)/bin/python -m ramp_bringup_scripts.offline --scenario hubrobo_pmd
+	$(VENV)/bin/python -m ramp_bringup_scripts.offline --scenario dual_arm_pmd
 
 test: setup
 	$(VENV)/bin/python -m pytest test

@@ -1,0 +1,107 @@
+"""Plan a scenario offline with the planning core and execute it in the simulator core.
+
+    python -m ramp_bringup_scripts.offline --scenario hubrobo_pmd [--cycles 1]
+
+The paper's own workflow (trajectories and IK computed offline, then tracked by the joint
+controllers): no ROS, no closed loop. It shows what the plan does to the grippers in the
+physics, before the planner node closes the loop over DDS.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+
+def plan_scenario(robot, scenario, cycles: int = 1):
+    from ramp_planner.gait import CrawlGait, SingleStep
+    from ramp_planner.plan import plan_crawl, plan_single_step
+    p = scenario.planner
+    if robot.name == "hubrobo":
+        gait = CrawlGait(stride=p.get("stride", 0.08), step_height=p.get("step_height", 0.04),
+                         lift=p.get("lift", 0.01), leg_phase_time=p.get("swing_period", 1.5),
+                         base_step=p.get("base_move", 0.02), base_time=p.get("base_period", 1.5))
+        return plan_crawl(robot, gait, scenario.method, scenario.alpha, cycles=cycles)
+    step = SingleStep(stride=p.get("stride", 0.15), step_height=p.get("step_height", 0.07),
+                      swing_time=p.get("swing_period", 2.0))
+    return plan_single_step(robot, step, scenario.method, scenario.alpha)
+
+
+def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:
+    """Track the plan's joint trajectory and gripper commands in the simulator core; the
+    reactions the grasping grippers feel, detachments, and how far the base went."""
+    from ramp_sim_bridge.simulator import Simulator
+    sim = Simulator(robot, sim_params, q0=plan.q[0])
+    t = plan.t - plan.t[0]
+    columns = [list(plan.joint_names).index(n) for n in sim.joint_names]
+    sim.set_trajectory(sim.joint_names, t[1:], plan.joint_positions[1:, columns],
+                       plan.joint_velocities[1:, columns])
+    commands = sorted((c[0] - plan.t[0], c[1], c[2]) for c in plan.gripper_commands)
+    end = t[-1] + settle
+    block = max(1, int(round(0.01 / sim.dt)))  # look at the contacts every 10 ms
+    pulls, forces, base0 = [], [], sim.base_pose()[0].copy()
+    k = 0
+    while sim.t < end:
+        while k < len(commands) and commands[k][0] <= sim.t + 1e-9:
+            sim.command_gripper(commands[k][1], commands[k][2] == "grasp")
+            k += 1
+        sim.step(block)
+        grasping = np.array([s == 1 for s in sim.states.values()], dtype=bool)
+        if grasping.any():
+            f = sim.forces[grasping]
+            forces.append(float(np.max(np.linalg.norm(f, axis=1))))
+            pulls.append(float(np.max(np.maximum(0.0, -(f @ robot.surface_normal)))))
+        if not grasping.any():
+            break  # every gripper is off: the robot floats away
+    events = sim.pop_events()
+    detached = [e for e in events if e.get("kind") == "detached"]
+    base1, quat1 = sim.base_pose()
+    return {
+        "sim_time_s": sim.t,
+        "distance_advanced_m": float(base1[0] - base0[0]),
+        "max_grf_N": max(forces, default=0.0),
+        "max_pull_N": max(pulls, default=0.0),
+        "holding_force_N": sim.params.holding_force,
+        "detachments": [{"t": round(e["t"], 3), "limb": e["limb"], "pull_N": e["pull_N"]}
+                        for e in detached],
+        "grasp_failures": [{"t": round(e["t"], 3), "limb": e["limb"]} for e in events
+                           if e.get("kind") == "grasp_failed"],
+        "floating": not any(s == 1 for s in sim.states.values()),
+        "base_attitude_deg": math.degrees(2 * math.acos(min(1.0, abs(float(quat1[3]))))),
+    }
+
+
+def main(args=None) -> int:
+    parser = argparse.ArgumentParser(prog="ramp-offline", description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", required=True)
+    parser.add_argument("--cycles", type=int, default=1, help="crawl cycles to plan (HubRobo)")
+    opts = parser.parse_args(args)
+    from ramp_planner.robots import load_robot
+    from ramp_sim_bridge.simulator import SimParams
+
+    from .scenarios import load_scenario
+    try:
+        scenario = load_scenario(opts.scenario)
+        robot = load_robot(scenario.robot)
+        sim = {k: v for k, v in scenario.sim.items() if k != "real_time_factor"}
+        params = SimParams.for_robot(robot.name, **sim)
+        t0 = time.perf_counter()
+        plan = plan_scenario(robot, scenario, opts.cycles)
+        t_plan = time.perf_counter() - t0
+        result = execute(robot, plan, params)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"ramp-offline: {exc}", file=sys.stderr)
+        return 2
+    print(f"{scenario.name}: {robot.name}, method {scenario.method}, alpha {scenario.alpha}")
+    print(f"  plan: {plan.t[-1] - plan.t[0]:.1f} s in {t_plan:.2f} s wall, verdict "
+          f"{plan.diagnostics.get('verdict')}")
+    for key, value in result.items():
+        print(f"  {key}: {value}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
