@@ -36,9 +36,13 @@ class FloatingDynamics:
         self.frame_ids = [lb.frame_id for lb in limbs]
         self.joint_ids = [self.model.frames[f].parentJoint for f in self.frame_ids]
         n = len(limbs)
-        self._H = np.zeros((n, 4, 4))
-        self.P = self._H[:, :3, 3]
-        self.R = self._H[:, :3, :3]
+        self.P = np.zeros((n, 3))
+        self.R = np.zeros((n, 3, 3))
+        # data.oMf[f].translation / .rotation are views of Pinocchio's own storage: bound once,
+        # they show each update, and copying them is cheaper than building SE3 objects.
+        self._oMf = [self.data.oMf[f] for f in self.frame_ids]  # keeps the views' owners
+        self._copies = [(self.P[i], self.R[i], m.translation, m.rotation)
+                        for i, m in enumerate(self._oMf)]
         # fext[j] is the force on joint j's body in joint j's frame; write through views.
         self.fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
@@ -54,17 +58,15 @@ class FloatingDynamics:
         self._wrench_local = np.zeros((n, 1, 6))
         self._rf = np.zeros((n, 1, 3))
         self._moment_local = np.zeros((n, 3))
-        self._pairs = list(zip(self.frame_ids, range(n)))
         self.implicit_damping: np.ndarray | None = None  # diagonal D (nv), or None
         self._dv = np.zeros(self.model.nv)
 
     def update_kinematics(self) -> None:
         """Gripper placements of the current q into P and R."""
-        model, data = self.model, self.data
-        pin.forwardKinematics(model, data, self.q)
-        H, ufp = self._H, pin.updateFramePlacement
-        for f, i in self._pairs:
-            H[i] = ufp(model, data, f).homogeneous
+        pin.framesForwardKinematics(self.model, self.data, self.q)
+        for p, r, translation, rotation in self._copies:
+            p[:] = translation
+            r[:] = rotation
 
     def gripper_velocities(self) -> np.ndarray:
         """World (LOCAL_WORLD_ALIGNED) twists of the grippers at (q, v), n x 6 (slow path)."""

@@ -214,10 +214,9 @@ class Simulator:
         (the per-step Python overhead is what limits the real-time factor)."""
         dyn, c, follower, ctrl = self.dyn, self.contacts, self.follower, self.controller
         model, data, fext = dyn.model, dyn.data, dyn.fext
-        fk, ufp, aba, integrate = (pin.forwardKinematics, pin.updateFramePlacement, pin.aba,
-                                   pin.integrate)
+        ffk, aba, integrate = pin.framesForwardKinematics, pin.aba, pin.integrate
         mul, sub, add, matmul, dot = np.multiply, np.subtract, np.add, np.matmul, np.dot
-        H, P, R, pairs, p_prev = dyn._H, dyn.P, dyn.R, dyn._pairs, self._p_prev
+        P, R, copies, p_prev = dyn.P, dyn.R, dyn._copies, self._p_prev
         F, kc, cc, ka, pull = c.force, c._kc, c._c, c._ka, c.pull
         # contact.forces regrouped: F = G - (k + c) P with G = k p0 + c p_prev, G prepared
         # at the end of the previous step from that step's positions
@@ -234,9 +233,10 @@ class Simulator:
         wrench_rows = [(view, W[i, 0]) for i, view in enumerate(views)]
         q, steps = dyn.q, self.steps
         for j in range(n):
-            fk(model, data, q)
-            for f, i in pairs:
-                H[i] = ufp(model, data, f).homogeneous
+            ffk(model, data, q)
+            for p, r, translation, rotation in copies:
+                p[:] = translation
+                r[:] = rotation
             mul(P, kc, out=F)
             sub(G, F, out=F)
             dot(F, pull_dir, out=pull)
