@@ -10,6 +10,8 @@ export AMENT_PREFIX_PATH := $(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PAT
 export PATH := $(VENV)/bin:$(PATH)
 export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+# LRST's compiled CasADi functions are cached inside the venv, not in $HOME.
+export RAMP_CACHE_DIR ?= $(VENV)/cache/ramp_planner
 
 .PHONY: setup demo test bench paper clean
 

@@ -5,7 +5,8 @@ import pytest
 
 # A private DDS domain per test run, discovery on this host only: parallel runs and other
 # machines never see each other's topics. Set before any test imports rclpy.
-os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+# (An exported ROS_DOMAIN_ID is overridden on purpose: tests never join a live system.)
+os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 from ramp_planner.robots import load_robot  # noqa: E402

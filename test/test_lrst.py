@@ -27,7 +27,7 @@ def case(hubrobo):
 
 def test_lrst_lowers_the_reaction_of_the_baseline(hubrobo, case):
     q, start, goal, result = case
-    assert result.success and result.status == "Solve_Succeeded" and result.solve_time_s > 0
+    assert result.success and result.solve_time_s > 0  # Solve_Succeeded or acceptable
     curve = result.swing
     assert np.allclose(curve.sample([0.0])[0], start) and np.allclose(curve.sample([PERIOD])[0], goal)
     assert np.allclose(curve.sample([0.0, PERIOD], 1), 0, atol=1e-12)

@@ -16,3 +16,4 @@ def test_dual_arm_step_is_planned_and_executed(dual_arm):
     assert 0.0 < result["max_pull_N"] <= result["max_grf_N"]
     assert result["detachments"] == []  # the fixed limb is bolted
     assert not result["floating"] and result["grasp_failures"] == []  # the swing re-grasped
+    assert result["errors"] == []

@@ -2,6 +2,8 @@
 from forward kinematics, Newton-Euler for the whole robot, the detachment threshold,
 momentum conservation without contact, the plane of the planar robot, energy under damping,
 and the trajectory follower's interpolation."""
+import re
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -256,6 +258,22 @@ def test_a_step_too_long_for_the_contact_spring_is_refused(hubrobo):
     Simulator(hubrobo, SimParams(contact_stiffness=1e6, physics_rate=5000.0))  # fine
 
 
+@pytest.mark.parametrize("robot_name,params", [
+    ("hubrobo", {"contact_damping": 100.0}),  # a stiff damper destabilises the step too
+    ("dual_arm", {"torsional_damping": 5.0}),
+])
+def test_a_step_too_long_for_the_damper_is_refused_with_a_rate_that_works(robot_name, params):
+    from ramp_planner.robots import load_robot
+    robot = load_robot(robot_name)
+    base = SimParams.for_robot(robot_name, **params)
+    with pytest.raises(ValueError, match="raise physics_rate above") as err:
+        Simulator(robot, base)
+    rate = float(re.search(r"above (\d+) Hz", str(err.value)).group(1))
+    sim = Simulator(robot, SimParams.for_robot(robot_name, physics_rate=rate * 1.05, **params))
+    sim.step(int(0.2 * rate))  # at rest, no gravity in the plane: nothing may come off
+    assert all(s == 1 for s in sim.states.values()) and np.all(np.isfinite(sim.q))
+
+
 def test_follower_interpolates_like_jtc():
     f = TrajectoryFollower(np.zeros(1))
     traj = make_trajectory(["j"], ["j"], [1.0, 2.0], [[1.0], [0.0]], [[1.0], [0.0]], start=0.0)
@@ -274,19 +292,36 @@ def test_follower_interpolates_like_jtc():
     assert f.q_des[0] == pytest.approx(h01 * 1.0 + h11 * 1.0)
     f.sample(30.0)  # holds the last point
     assert f.q_des[0] == 0.0 and f.v_des[0] == 0.0 and not f.active
-    # without velocities: linear; a future start holds until it
+    # without velocities: linear; a future start does not wait (JTC interpolates from the
+    # state at receipt to the first point, reached at start + time_from_start = 51 s)
     lin = make_trajectory(["j"], ["j"], [1.0], [[2.0]], None, start=50.0)
     f.accept(lin, now=40.0, q_now=np.zeros(1), v_now=np.zeros(1))
     f.sample(45.0)
-    assert f.q_des[0] == 0.0
-    f.sample(50.25)
-    assert f.q_des[0] == pytest.approx(0.5) and f.v_des[0] == pytest.approx(2.0)
+    assert f.q_des[0] == pytest.approx(2.0 * 5 / 11) and f.v_des[0] == pytest.approx(2 / 11)
+    f.sample(51.0)
+    assert f.q_des[0] == pytest.approx(2.0) and f.v_des[0] == 0.0
+    # points already in the past are dropped; a trajectory wholly in the past is refused
+    late = make_trajectory(["j"], ["j"], [1.0, 3.0], [[5.0], [1.0]], None, start=60.0)
+    f.accept(late, now=62.0, q_now=np.zeros(1), v_now=np.zeros(1))
+    f.sample(62.5)
+    assert f.q_des[0] == pytest.approx(0.5 * 1.0)
+    with pytest.raises(TrajectoryError, match="ended at t = 51"):
+        f.accept(lin, now=70.0, q_now=np.zeros(1), v_now=np.zeros(1))
+
+
+def test_make_trajectory_refuses_what_jtc_refuses():
+    with pytest.raises(TrajectoryError, match="last point's velocity must be zero"):
+        make_trajectory(["j"], ["j"], [1.0, 2.0], [[1.0], [2.0]], [[0.0], [0.3]])
+    with pytest.raises(TrajectoryError, match="outside the joint limits: b"):
+        make_trajectory(["a", "b"], ["a", "b"], [1.0], [[0.0, 3.0]], None, 0.0,
+                        lower=[-1.0, -1.0], upper=[1.0, 1.0])
 
 
 def test_make_trajectory_reorders_to_the_robot_joints():
-    traj = make_trajectory(["a", "b"], ["b", "a"], [1.0], [[2.0, 1.0]], [[0.0, 0.5]])
-    np.testing.assert_array_equal(traj.positions, [[1.0, 2.0]])
-    np.testing.assert_array_equal(traj.velocities, [[0.5, 0.0]])
+    traj = make_trajectory(["a", "b"], ["b", "a"], [1.0, 2.0], [[2.0, 1.0], [3.0, 1.0]],
+                           [[0.0, 0.5], [0.0, 0.0]])
+    np.testing.assert_array_equal(traj.positions, [[1.0, 2.0], [1.0, 3.0]])
+    np.testing.assert_array_equal(traj.velocities, [[0.5, 0.0], [0.0, 0.0]])
     with pytest.raises(TrajectoryError, match="missing joints: b"):
         make_trajectory(["a", "b"], ["a"], [1.0], [[1.0]])
 

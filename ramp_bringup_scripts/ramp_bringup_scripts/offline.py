@@ -37,8 +37,9 @@ def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:
     sim = Simulator(robot, sim_params, q0=plan.q[0])
     t = plan.t - plan.t[0]
     columns = [list(plan.joint_names).index(n) for n in sim.joint_names]
-    sim.set_trajectory(sim.joint_names, t[1:], plan.joint_positions[1:, columns],
-                       plan.joint_velocities[1:, columns])
+    if not sim.set_trajectory(sim.joint_names, t[1:], plan.joint_positions[1:, columns],
+                              plan.joint_velocities[1:, columns]):
+        raise ValueError(f"the simulator refused the plan: {sim.pop_events()}")
     commands = sorted((c[0] - plan.t[0], c[1], c[2]) for c in plan.gripper_commands)
     end = t[-1] + settle
     block = max(1, int(round(0.01 / sim.dt)))  # look at the contacts every 10 ms
@@ -70,6 +71,7 @@ def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:
         "grasp_failures": [{"t": round(e["t"], 3), "limb": e["limb"]} for e in events
                            if e.get("kind") == "grasp_failed"],
         "floating": not any(s == 1 for s in sim.states.values()),
+        "errors": [e for e in events if e.get("kind") == "error"],
         "base_attitude_deg": math.degrees(2 * math.acos(min(1.0, abs(float(quat1[3]))))),
     }
 

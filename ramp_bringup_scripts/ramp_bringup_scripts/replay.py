@@ -38,10 +38,10 @@ class Replayer(Node):
         self.errors = contents.errors
         wanted = {self.resolve_topic_name(t) for t in topics} if topics else None
         self.messages = [m for m in messages
-                         if m.topic != "/" + CLOCK and (wanted is None or m.topic in wanted)]
+                         if m.topic != CLOCK and (wanted is None or m.topic in wanted)]
         self.publishers_ = {}
         for name, info in contents.topics.items():
-            if name == "/" + CLOCK or (wanted is not None and name not in wanted):
+            if name == CLOCK or (wanted is not None and name not in wanted):
                 continue
             qos = qos_from_dict(info.offered_qos_profiles[0]) if info.offered_qos_profiles \
                 else STREAM

@@ -83,7 +83,7 @@ def load_run(bag_dir: str | Path) -> RunData:
         wanted[topics.gripper_state(limb)] = ("state", limb, UInt8)
     wanted[topics.ODOM] = ("odom", None, Odometry)
     wanted[topics.JOINT_STATES] = ("joints", None, JointState)
-    wanted[topics.CLOCK] = ("clock", None, Clock)
+    wanted[topics.CLOCK.lstrip("/")] = ("clock", None, Clock)
     wanted[topics.EVENTS] = ("events", None, String)
     raw = {k: [] for k in ("pos", "quat", "joints", "clock")}
     per_limb = {k: {limb: [] for limb in LIMBS[robot]} for k in ("force", "moment", "state")}

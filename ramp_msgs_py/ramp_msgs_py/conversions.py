@@ -46,6 +46,9 @@ def from_time(msg) -> float:
 
 
 def to_duration(t: float) -> Duration:
+    """Float seconds (finite, >= 0) -> builtin_interfaces/Duration."""
+    if not math.isfinite(t) or t < 0.0:
+        raise NonFiniteError(f"duration {t} is not a finite non-negative number")
     ns = int(round(t * 1e9))
     return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 

@@ -1,4 +1,4 @@
-"""Topic names of DESIGN.md, relative so that a namespace can be pushed."""
+"""Topic names of DESIGN.md, relative so that a namespace can be pushed (but /clock)."""
 
 JOINT_STATES = "joint_states"
 ODOM = "odom"
@@ -7,7 +7,7 @@ BASE_TRAJECTORY = "ramp/base_trajectory"
 MARKERS = "ramp/markers"
 DIAGNOSTICS = "diagnostics"
 EVENTS = "ramp/events"
-CLOCK = "clock"
+CLOCK = "/clock"  # absolute: use_sim_time nodes listen on /clock whatever their namespace
 ROBOT_DESCRIPTION = "robot_description"
 
 

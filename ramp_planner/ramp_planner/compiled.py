@@ -39,17 +39,17 @@ def compile_function(f: ca.Function, with_jacobian: bool = True) -> ca.Function:
     digest = hashlib.sha256(source.encode()).hexdigest()[:16]
     lib = cache_dir() / f"{f.name()}_{digest}.so"
     if not lib.is_file():
-        lib.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
-            src = Path(tmp, "f.c")
-            src.write_text(source)
-            out = Path(tmp, "f.so")
-            try:
+        try:  # a read-only or full cache directory is no reason to fail: run uncompiled
+            lib.parent.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+                src = Path(tmp, "f.c")
+                src.write_text(source)
+                out = Path(tmp, "f.so")
                 subprocess.run([compiler, "-O1", "-shared", "-fPIC", "-o", str(out), str(src)],
                                check=True, capture_output=True, timeout=600)
-            except (subprocess.SubprocessError, OSError) as exc:
-                warnings.warn(f"cannot compile {f.name()} ({exc}); using CasADi's virtual "
-                              "machine", RuntimeWarning, stacklevel=2)
-                return f
-            os.replace(out, lib)  # atomic: parallel processes never load a partial file
+                os.replace(out, lib)  # atomic: parallel processes never load a partial file
+        except (subprocess.SubprocessError, OSError) as exc:
+            warnings.warn(f"cannot compile {f.name()} ({exc}); using CasADi's virtual "
+                          "machine", RuntimeWarning, stacklevel=2)
+            return f
     return ca.external(f.name(), str(lib))

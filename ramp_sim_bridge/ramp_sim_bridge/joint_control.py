@@ -32,12 +32,14 @@ class Trajectory:
 
 
 def make_trajectory(robot_joints, names, times, positions, velocities=None,
-                    start: float = 0.0) -> Trajectory:
+                    start: float = 0.0, lower=None, upper=None) -> Trajectory:
     """Check a JointTrajectory's content and reorder it to ``robot_joints``.
 
     Rejects (TrajectoryError, saying what is wrong): unknown, duplicate or missing joints, no
     points, times that are not finite or do not strictly increase from >= 0, positions or
-    velocities of the wrong size or not finite, a non-finite start.
+    velocities of the wrong size or not finite, a non-finite start; as ros2_control's
+    joint_trajectory_controller by default, a last point with a nonzero velocity; positions
+    outside [lower, upper] (in ``robot_joints`` order) when limits are given.
     """
     robot_joints = list(robot_joints)
     names = list(names)
@@ -62,6 +64,15 @@ def make_trajectory(robot_joints, names, times, positions, velocities=None,
     vel = None
     if velocities is not None and len(velocities) and any(len(v) for v in velocities):
         vel = _points(velocities, times.size, len(names), "velocities")[:, order]
+        if np.any(np.abs(vel[-1]) > 1e-9):
+            raise TrajectoryError("the last point's velocity must be zero "
+                                  f"(got {np.round(vel[-1], 6).tolist()})")
+    if lower is not None and upper is not None:
+        bad = np.flatnonzero(np.any((pos < np.asarray(lower) - 1e-9)
+                                    | (pos > np.asarray(upper) + 1e-9), axis=0))
+        if bad.size:
+            raise TrajectoryError("positions outside the joint limits: "
+                                  + ", ".join(robot_joints[j] for j in bad))
     return Trajectory(times, pos, vel, float(start))
 
 
@@ -100,43 +111,43 @@ class TrajectoryFollower:
         self.active = False
 
     def accept(self, traj: Trajectory, now: float, q_now: np.ndarray, v_now: np.ndarray) -> None:
-        """Replace the current trajectory by ``traj`` (start 0 -> now)."""
+        """Replace the current trajectory by ``traj`` (start 0 -> now), as ros2_control's
+        joint_trajectory_controller does: from the state at receipt, interpolate towards the
+        first point still ahead (reached at start + time_from_start), then along the points.
+        It never waits for a future start; points already in the past are dropped. A
+        trajectory that ends before ``now`` is refused (TrajectoryError)."""
         start = now if traj.start == 0.0 else traj.start
-        # JTC: before the first point, go from the current state to it.
-        times = np.concatenate([[0.0], traj.times]) if traj.times[0] > 0.0 else traj.times
-        pos = traj.positions
-        vel = traj.velocities
-        if traj.times[0] > 0.0:
-            pos = np.vstack([q_now, pos])
-            if vel is not None:
-                vel = np.vstack([v_now, vel])
-        n = pos.shape[1]
-        k = len(times) - 1
-        coef = np.zeros((max(k, 1), 4, n))
-        if k == 0:  # a single point at t = 0: jump to it (JTC does the same)
-            coef[0, 0] = pos[0]
-        for s in range(k):
-            h = times[s + 1] - times[s]
-            p0, p1 = pos[s], pos[s + 1]
+        abs_t = start + traj.times
+        if abs_t[-1] <= now:
+            raise TrajectoryError(f"the trajectory ended at t = {abs_t[-1]:.6f} s, before "
+                                  f"its receipt at t = {now:.6f} s")
+        ahead = abs_t > now
+        knots = np.concatenate([[now], abs_t[ahead]])
+        pos = np.vstack([q_now, traj.positions[ahead]])
+        vel = None if traj.velocities is None else np.vstack([v_now, traj.velocities[ahead]])
+        n, k = pos.shape[1], len(knots) - 1
+        coef = np.zeros((k, 4, n))
+        for s_ in range(k):
+            h = knots[s_ + 1] - knots[s_]
+            p0, p1 = pos[s_], pos[s_ + 1]
             if vel is None:
-                coef[s, 0], coef[s, 1] = p0, (p1 - p0) / h
+                coef[s_, 0], coef[s_, 1] = p0, (p1 - p0) / h
             else:
-                v0, v1 = vel[s], vel[s + 1]
-                coef[s, 0], coef[s, 1] = p0, v0
-                coef[s, 2] = (3.0 * (p1 - p0) / h - 2.0 * v0 - v1) / h
-                coef[s, 3] = (2.0 * (p0 - p1) / h + v0 + v1) / (h * h)
+                v0, v1 = vel[s_], vel[s_ + 1]
+                coef[s_, 0], coef[s_, 1] = p0, v0
+                coef[s_, 2] = (3.0 * (p1 - p0) / h - 2.0 * v0 - v1) / h
+                coef[s_, 3] = (2.0 * (p0 - p1) / h + v0 + v1) / (h * h)
         self._coef = coef
         self._coef_list = list(coef)
-        self._t0 = start + times[:-1] if k else np.array([start])
+        self._t0 = knots[:-1]
         self._t0_list = self._t0.tolist()
-        self._end = start + times[-1]
+        self._end = knots[-1]
         self._last = pos[-1].copy()
-        self._start = start
+        self._start = now
         self._seg = 0
         self.active = True
-        # until the start time: hold where we are
         self.q_des[:] = q_now
-        self.v_des[:] = 0.0
+        self.v_des[:] = v_now
 
     def sample(self, t: float) -> None:
         """Update q_des, v_des for time t (monotone calls are the fast path)."""

@@ -78,18 +78,52 @@ class SimParams:
         return self
 
 
-def _check_step(robot: Robot, p: SimParams, dt: float) -> None:
-    """Refuse a physics step too long for the contact spring: symplectic Euler is stable for
-    dt * omega < 2, omega = sqrt(k / m); m is taken as the lightest limb body, a lower bound
-    of the effective mass at a gripper on these robots."""
-    m = min(robot.model.inertias[j].mass for lb in robot.limbs.values() for j in lb.joint_ids)
-    omega_dt = dt * math.sqrt(p.contact_stiffness / m)
-    if omega_dt >= 2.0:
-        raise ValueError(
-            f"contact_stiffness = {p.contact_stiffness:g} N/m is too stiff for physics_rate = "
-            f"{p.physics_rate:g} Hz (dt sqrt(k/m) = {omega_dt:.2f} >= 2 with m = {m:g} kg, the "
-            f"lightest limb body): raise physics_rate above "
-            f"{math.sqrt(p.contact_stiffness / m) / 2.0:.0f} Hz")
+def effective_inertias(robot: Robot, q: np.ndarray) -> tuple[float, float]:
+    """The lightest effective mass and rotational inertia that any gripper shows at q: the
+    smallest eigenvalues of the operational-space inertia (J M^-1 J^T)^-1 of its linear and
+    angular rows (in the plane: x, y and z-rotation)."""
+    model, data = robot.model, robot.new_data()
+    mass = pin.crba(model, data, q)
+    mass_inv = np.linalg.inv(np.triu(mass) + np.triu(mass, 1).T)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    lin_rows, ang_rows = ([0, 1, 2], [3, 4, 5]) if robot.root == "free_flyer" else ([0, 1], [5])
+    m_min, i_min = np.inf, np.inf
+    for lb in robot.limbs.values():
+        jac = pin.getFrameJacobian(model, data, lb.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        for rows, kind in ((lin_rows, "m"), (ang_rows, "i")):
+            j = jac[rows]
+            lam_min = 1.0 / np.max(np.linalg.eigvalsh(j @ mass_inv @ j.T))
+            if kind == "m":
+                m_min = min(m_min, lam_min)
+            else:
+                i_min = min(i_min, lam_min)
+    return float(m_min), float(i_min)
+
+
+def _check_step(robot: Robot, p: SimParams, dt: float, q: np.ndarray) -> None:
+    """Refuse a physics step too long for the contact springs and dampers. Symplectic Euler
+    with the damper on the last step's velocity is stable for (dt w)^2 + 2 dt d / m < 4,
+    w^2 = k / m; m is the lightest effective mass (inertia, for a bolted limb's torsion) any
+    gripper shows at the start; we keep a factor of 2 of margin, since it varies with the
+    posture."""
+    m, inertia = effective_inertias(robot, q)
+    springs = [("contact_stiffness", "contact_damping", p.contact_stiffness, p.contact_damping,
+                m, "kg")]
+    if BOLTED.get(robot.name):
+        springs.append(("torsional_stiffness", "torsional_damping", p.torsional_stiffness,
+                        p.torsional_damping, inertia, "kg m^2"))
+    for k_name, d_name, k, d, mass, unit in springs:
+        index = dt * dt * k / mass + 2.0 * dt * d / mass
+        if index >= 2.0:
+            # the smallest rate with index < 2: solve k x^2 + 2 d x - 2 m = 0 for x = dt
+            dt_max = (-2 * d + math.sqrt(4 * d * d + 8 * k * mass)) / (2 * k) if k > 0 \
+                else mass / d
+            raise ValueError(
+                f"{k_name} = {k:g} and {d_name} = {d:g} are too stiff for physics_rate = "
+                f"{p.physics_rate:g} Hz (dt^2 k/m + 2 dt d/m = {index:.2f}, at most 2 with "
+                f"m = {mass:.4g} {unit}, the lightest effective inertia at a gripper): raise "
+                f"physics_rate above {1.0 / dt_max:.0f} Hz")
 
 
 class Simulator:
@@ -103,7 +137,7 @@ class Simulator:
         self.params = (params or SimParams.for_robot(robot.name)).validate()
         p = self.params
         self.dt = 1.0 / p.physics_rate
-        _check_step(robot, p, self.dt)
+        _check_step(robot, p, self.dt, robot.stance_q() if q0 is None else q0)
         self.t = 0.0
         self.steps = 0
         self.dyn = FloatingDynamics(robot, robot.stance_q() if q0 is None else q0, p.gravity)
@@ -157,13 +191,16 @@ class Simulator:
                        start: float = 0.0) -> bool:
         """Accept a trajectory (start 0 = now), or reject it with an ``error`` event and
         keep holding. Returns whether it was accepted."""
+        model = self.robot.model
         try:
-            traj = make_trajectory(self._model_joints, names, times, positions, velocities, start)
+            traj = make_trajectory(self._model_joints, names, times, positions, velocities, start,
+                                   model.lowerPositionLimit[self._qs],
+                                   model.upperPositionLimit[self._qs])
+            self.follower.accept(traj, self.t, self.dyn.q[self._qs].copy(),
+                                 self.dyn.v[self._vs].copy())
         except TrajectoryError as exc:
             self._event("error", what="trajectory rejected", reason=str(exc))
             return False
-        self.follower.accept(traj, self.t, self.dyn.q[self._qs].copy(),
-                             self.dyn.v[self._vs].copy())
         return True
 
     def command_gripper(self, limb: str, grasp: bool) -> bool:
