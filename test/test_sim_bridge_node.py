@@ -100,14 +100,15 @@ def bridge(tmp_path_factory):
                              "-p", "real_time_factor:=0.0", "-p", "publish_rate:=50.0"],
                             stdout=log_file, stderr=subprocess.STDOUT)
     proc.log = log
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    probe = Probe(context, proc)
-    try:
+    context, probe = rclpy.Context(), None
+    try:  # whatever fails from here on, the node process is stopped below
+        rclpy.init(context=context)
+        probe = Probe(context, proc)
         yield probe
     finally:
-        probe.node.destroy_node()
-        rclpy.shutdown(context=context)
+        if probe is not None:
+            probe.node.destroy_node()
+        rclpy.try_shutdown(context=context)
         proc.send_signal(signal.SIGINT)
         try:
             proc.wait(timeout=20)
