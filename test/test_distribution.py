@@ -167,7 +167,7 @@ def test_one_pass_kinematics_equal_the_foundation(robot):
     rng = np.random.default_rng(78)
     for _ in range(10):
         q = random_state(robot, rng)
-        kin = D._Kin(robot, q, robot.new_data())
+        kin = D.LimbKinematics(robot, q, robot.new_data())
         h_b, h_bm = M.momentum_matrices(robot, q)
         assert np.allclose(kin.hb, h_b, atol=1e-12)
         for name in robot.limb_names:

@@ -96,7 +96,7 @@ class _Layout:
 _LAYOUT: "weakref.WeakKeyDictionary[Robot, _Layout]" = weakref.WeakKeyDictionary()
 
 
-class _Kin:
+class LimbKinematics:
     """Jacobians (J_b, J_m per limb) and H_b, H_bm of one configuration, from one pass of
     Pinocchio (the same quantities as kinematics.gripper_jacobians and
     momentum.momentum_matrices)."""
@@ -172,7 +172,7 @@ def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha:
     alpha = check_alpha(alpha)
     xdot_sw = _check_swing(robot, swing_limb, swing_velocity)
     q = robot.check_configuration(q)
-    kin = _Kin(robot, q, robot.new_data() if data is None else data)
+    kin = LimbKinematics(robot, q, robot.new_data() if data is None else data)
     names = robot.limb_names
     k_sw = names.index(swing_limb)
     pinv, s_min = damped_pinv_batch(kin.jm_all, eps, lam_max)
@@ -248,7 +248,7 @@ class QpDistributor:
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be positive, got {dt}")
         robot, nb = self.robot, self.robot.nb
-        kin = _Kin(robot, q, self.data)
+        kin = LimbKinematics(robot, q, self.data)
         # Residual momentum r = M u, u = (xdot_b, phidot of every limb).
         mmat = np.zeros((nb, self.nx))
         mmat[:, :nb] = kin.hb

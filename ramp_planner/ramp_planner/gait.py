@@ -28,7 +28,7 @@ def _positive(name: str, value, allow_zero: bool = False) -> float:
     return value
 
 
-def _direction(direction) -> np.ndarray:
+def unit_direction(direction) -> np.ndarray:
     d = np.asarray(direction, dtype=float).reshape(-1)
     if d.size != 3 or np.any(~np.isfinite(d)) or np.linalg.norm(d) < 1e-12:
         raise ValueError(f"walking direction must be a finite nonzero 3-vector, got {direction}")
@@ -63,7 +63,7 @@ class CrawlGait:
         unknown = [n for n in self.order if n not in limbs]
         if unknown or len(set(self.order)) != len(self.order):
             raise ValueError(f"gait order {self.order} must name distinct limbs of {tuple(limbs)}")
-        _direction(self.direction)
+        unit_direction(self.direction)
         return self
 
     @property
@@ -91,5 +91,5 @@ class SingleStep:
         _positive("swing_time", self.swing_time)
         if self.limb not in limbs:
             raise ValueError(f"step limb {self.limb!r} is not one of {tuple(limbs)}")
-        _direction(self.direction)
+        unit_direction(self.direction)
         return self

@@ -28,7 +28,7 @@ import pinocchio as pin
 from . import distribution as D
 from . import kinematics as K
 from . import momentum as M
-from .gait import CrawlGait, SingleStep, _direction
+from .gait import CrawlGait, SingleStep, unit_direction
 from .lrst import LrstWeights, check_footholds, lrst_swing
 from .robots import Robot
 from .swing import baseline_swing
@@ -219,7 +219,7 @@ class _Planner:
             if q is None:
                 return False
             xdot_b = np.concatenate([dp * ds, rot @ dw * ds])[robot.rows]
-            kin = D._Kin(robot, q, self.data)
+            kin = D.LimbKinematics(robot, q, self.data)
             jm, jb = kin.jm, kin.jb
             vel = {n_: -D.damped_pinv(jm[n_])[0] @ jb[n_] @ xdot_b for n_ in robot.limbs}
             self.q = q
@@ -334,7 +334,7 @@ def plan_crawl(robot: Robot, gait: CrawlGait = CrawlGait(), method: str = "ramp"
     if int(cycles) != cycles or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles}")
     p = _Planner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
-    d = _direction(gait.direction)
+    d = unit_direction(gait.direction)
     ok, k = True, 0
     for _ in range(int(cycles)):
         for limb in gait.order:
@@ -359,6 +359,6 @@ def plan_single_step(robot: Robot, step: SingleStep = SingleStep(), method: str 
     """The dual-arm single step: one swing of ``step.limb``, the other limb bolted."""
     step.validate(robot.limbs)
     p = _Planner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
-    d = _direction(step.direction)
+    d = unit_direction(step.direction)
     p.leg_phase(step.limb, step.stride * d, step.step_height, 0.0, 0.0, step.swing_time)
     return p.finish()

@@ -161,7 +161,7 @@ class SimBridge(Node):
             elif cmd[0] == "gripper":
                 sim.command_gripper(cmd[1], cmd[2])
             else:
-                sim._event("error", what="command rejected", reason=cmd[1])
+                sim.emit("error", what="command rejected", reason=cmd[1])
 
     # --- physics thread ---------------------------------------------------------------------
     def _run(self) -> None:
@@ -177,7 +177,7 @@ class SimBridge(Node):
                 if not (np.isfinite(sim.q).all() and np.isfinite(sim.v).all()
                         and np.isfinite(sim.forces).all() and np.isfinite(sim.moments).all()
                         and np.isfinite(sim.tau_full).all()):
-                    sim._event("error", what="simulation diverged", reason="non-finite state")
+                    sim.emit("error", what="simulation diverged", reason="non-finite state")
                     self._flush_events()
                     self.get_logger().error("simulation diverged; stopping the physics")
                     return

@@ -199,7 +199,7 @@ class Simulator:
             self.follower.accept(traj, self.t, self.dyn.q[self._qs].copy(),
                                  self.dyn.v[self._vs].copy())
         except TrajectoryError as exc:
-            self._event("error", what="trajectory rejected", reason=str(exc))
+            self.emit("error", what="trajectory rejected", reason=str(exc))
             return False
         return True
 
@@ -209,12 +209,12 @@ class Simulator:
         i = c.index(limb)
         if not grasp:
             if c.bolted[i]:
-                self._event("error", what="release refused", limb=limb,
+                self.emit("error", what="release refused", limb=limb,
                             reason="the limb is bolted")
                 return False
             if c.state[i] != GripperState.OPEN:
                 c.release(i)
-                self._event("released", limb=limb)
+                self.emit("released", limb=limb)
             return True
         if c.state[i] == GripperState.GRASPING:
             return True
@@ -222,9 +222,9 @@ class Simulator:
         p = self.dyn.P[i].copy()
         if c.grasp(i, p, self.dyn.R[i].copy()):
             self._p_prev[i] = p
-            self._event("grasped", limb=limb, point=p.round(6).tolist())
+            self.emit("grasped", limb=limb, point=p.round(6).tolist())
             return True
-        self._event("grasp_failed", limb=limb, height_m=round(c.height(p), 6),
+        self.emit("grasp_failed", limb=limb, height_m=round(c.height(p), 6),
                     tolerance_m=c.grasp_tolerance)
         return False
 
@@ -308,7 +308,7 @@ class Simulator:
         for i, (pull, hold) in enumerate(zip(c.pull.tolist(), c._hold)):
             if pull > hold:
                 c.detach(i)
-                self._event("detached", limb=self.limbs[i], pull_N=round(pull, 6))
+                self.emit("detached", limb=self.limbs[i], pull_N=round(pull, 6))
 
     def _step_general(self, n: int) -> None:
         dyn, c, follower, ctrl = self.dyn, self.contacts, self.follower, self.controller
@@ -391,5 +391,6 @@ class Simulator:
         out, self.events = self.events, []
         return out
 
-    def _event(self, kind: str, **info) -> None:
+    def emit(self, kind: str, **info) -> None:
+        """Queue an event (ramp/events) at the current simulation time."""
         self.events.append({"t": round(self.t, 6), "kind": kind, **info})
