@@ -90,7 +90,11 @@ class _Line:
         return ds[:, None] * (self.b - self.a) / self.period
 
 
-class _Planner:
+class PhasePlanner:
+    """Phases planned one after another from q0: each appends its ticks; finish() gives
+    the Plan. plan_crawl and plan_single_step drive it; so does schedule.py, phase by phase
+    from the measured state."""
+
     def __init__(self, robot: Robot, method: str, alpha: float, dt: float, q0, weights,
                  singular_threshold: float, manipulability_floor: float):
         if method not in METHODS:
@@ -333,7 +337,7 @@ def plan_crawl(robot: Robot, gait: CrawlGait = CrawlGait(), method: str = "ramp"
     gait.validate(robot.limbs)
     if int(cycles) != cycles or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles}")
-    p = _Planner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
+    p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
     d = unit_direction(gait.direction)
     ok, k = True, 0
     for _ in range(int(cycles)):
@@ -358,7 +362,7 @@ def plan_single_step(robot: Robot, step: SingleStep = SingleStep(), method: str 
                      manipulability_floor: float = 0.0) -> Plan:
     """The dual-arm single step: one swing of ``step.limb``, the other limb bolted."""
     step.validate(robot.limbs)
-    p = _Planner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
+    p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
     d = unit_direction(step.direction)
     p.leg_phase(step.limb, step.stride * d, step.step_height, 0.0, 0.0, step.swing_time)
     return p.finish()

@@ -1,0 +1,160 @@
+"""The gait as a sequence of phases planned one at a time from the measured state, and the
+joint trajectory that carries the rest of one phase into the next (for the planner node).
+
+A crawl is leg phases (release lift, swing, grasp lowering; gait.order) with a base move
+after each, for as many cycles as the goal distance needs; the dual-arm step is one leg
+phase. Each phase is planned by plan.PhasePlanner from a configuration the caller gives (the
+measured base with the joints where the previous phase ends) and placed at an absolute start
+time; the base targets stay those of the gait's first measured pose, so drift does not add
+up. ``stitch`` joins what is left of the running phase to the next one as one trajectory
+from ``now``, so that a controller that replaces its trajectory on receipt (as ros2_control's
+joint_trajectory_controller does) never leaves the running phase's path.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .gait import CrawlGait, SingleStep, unit_direction
+from .lrst import LrstWeights
+from .plan import Plan, PhasePlanner
+from .robots import Robot
+
+
+@dataclass
+class Phase:
+    """One planned phase at its absolute start time ``t0``."""
+
+    index: int
+    kind: str  # "leg" or "base"
+    limb: str | None
+    t0: float
+    plan: Plan
+    lrst_solve_ms: float | None = None
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def duration(self) -> float:
+        return float(self.plan.t[-1] - self.plan.t[0])
+
+    @property
+    def t1(self) -> float:
+        return self.t0 + self.duration
+
+    @property
+    def verdict(self) -> str:
+        return self.plan.diagnostics.get("verdict", "ok")
+
+    @property
+    def commands(self) -> list[tuple[float, str, str]]:
+        """(absolute time, limb, "grasp" | "release")."""
+        t_start = self.plan.t[0]
+        return [(self.t0 + t - t_start, limb, what) for t, limb, what in self.plan.gripper_commands]
+
+    def shifted(self, t0: float) -> "Phase":
+        return Phase(self.index, self.kind, self.limb, t0, self.plan, self.lrst_solve_ms,
+                     self.warnings)
+
+
+class Schedule:
+    """The phases of a gait up to its goal, planned on request."""
+
+    def __init__(self, robot: Robot, gait: CrawlGait | SingleStep, method: str, alpha: float,
+                 goal_distance: float | None = None, weights: LrstWeights = LrstWeights(),
+                 dt: float = 0.01, singular_threshold: float = 0.02,
+                 manipulability_floor: float = 0.0):
+        gait.validate(robot.limbs)
+        self.robot, self.gait, self.method, self.alpha = robot, gait, method, alpha
+        self.weights, self.dt = weights, dt
+        self.singular_threshold, self.floor = singular_threshold, manipulability_floor
+        self.direction = unit_direction(gait.direction)
+        if isinstance(gait, CrawlGait):
+            if goal_distance is None or not (math.isfinite(goal_distance) and goal_distance > 0):
+                raise ValueError(f"goal_distance must be a positive distance, not {goal_distance}")
+            per_cycle = len(gait.order) * gait.base_step
+            if per_cycle <= 0:
+                raise ValueError("a crawl with no base move never reaches its goal")
+            cycles = math.ceil(goal_distance / per_cycle - 1e-9)
+            self.steps = [(kind, limb, k) for c in range(cycles)
+                          for k, limb in enumerate(gait.order, start=c * len(gait.order) + 1)
+                          for kind in ("leg", "base")]
+        else:
+            self.steps = [("leg", gait.limb, 0)]
+        self.next_index = 0
+        self.base0: pin.SE3 | None = None
+
+    @property
+    def done(self) -> bool:
+        return self.next_index >= len(self.steps)
+
+    def plan_next(self, q_start: np.ndarray, t0: float) -> Phase | None:
+        """Plan the next phase from ``q_start`` to start at ``t0``; None when the gait is over.
+
+        The first call fixes the gait's reference base pose (base targets are measured from
+        it). Warnings of the planning core (LRST fell back, a flagged plan) are kept in
+        ``Phase.warnings``."""
+        if self.done:
+            return None
+        kind, limb, k = self.steps[self.next_index]
+        q_start = self.robot.check_configuration(q_start, "phase start")
+        if self.base0 is None:
+            self.base0 = self.robot.base_placement(q_start)
+        planner = PhasePlanner(self.robot, self.method, self.alpha, self.dt, q_start,
+                               self.weights, self.singular_threshold, self.floor)
+        g = self.gait
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            if kind == "leg":
+                lift = getattr(g, "lift", 0.0)
+                lift_time = getattr(g, "lift_time", 0.0)
+                planner.leg_phase(limb, g.stride * self.direction, g.step_height, lift,
+                                  lift_time, g.swing_time)
+            else:
+                target = pin.SE3(self.base0.rotation,
+                                 self.base0.translation + k * g.base_step * self.direction)
+                planner.base_phase(target, g.base_time)
+            plan = planner.finish()
+        solve = next((s.get("lrst_solve_s") for s in plan.phases if s.get("kind") == "leg"),
+                     None)
+        phase = Phase(self.next_index, kind, limb if kind == "leg" else None, float(t0), plan,
+                      None if solve is None else 1e3 * solve, [str(w.message) for w in caught])
+        self.next_index += 1
+        return phase
+
+
+def joints_at_end(robot: Robot, phase: Phase, q_measured: np.ndarray) -> np.ndarray:
+    """The measured configuration with the joints where ``phase`` leaves them: where the
+    next phase starts, the base being wherever the physics has put it."""
+    q = np.array(q_measured, dtype=float)
+    end = phase.plan.q[-1]
+    for limb in robot.limbs.values():
+        q[limb.q_idx] = end[limb.q_idx]
+    return q
+
+
+def stitch(current: Phase | None, following: Phase | None, now: float
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(times from ``now``, positions, velocities) in plan.joint_names order: the points of
+    ``current`` after ``now``, then those of ``following``. Times strictly increase (a point
+    that does not come after the previous one is dropped); the last velocity is zero."""
+    times, pos, vel = [], [], []
+    for phase in (current, following):
+        if phase is None:
+            continue
+        t_abs = phase.t0 + phase.plan.t - phase.plan.t[0]
+        keep = t_abs > now + 1e-9
+        for t, p, v in zip(t_abs[keep], phase.plan.joint_positions[keep],
+                           phase.plan.joint_velocities[keep]):
+            if times and t <= times[-1] + 1e-9:
+                continue
+            times.append(t)
+            pos.append(p)
+            vel.append(v)
+    if not times:
+        raise ValueError(f"nothing left to execute after t = {now}")
+    vel[-1] = np.zeros_like(vel[-1])
+    return np.array(times) - now, np.array(pos), np.array(vel)

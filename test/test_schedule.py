@@ -1,0 +1,86 @@
+"""Phase-by-phase planning (what the planner node does) against the one-shot plan, and the
+stitched trajectory's contract."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ramp_planner import kinematics as K
+from ramp_planner.gait import CrawlGait, SingleStep
+from ramp_planner.plan import plan_crawl
+from ramp_planner.schedule import Schedule, joints_at_end, stitch
+
+
+@pytest.fixture(scope="module")
+def crawl_phases(hubrobo):
+    """One crawl cycle planned phase by phase, each from where the previous one ends."""
+    schedule = Schedule(hubrobo, CrawlGait(), "ramp", 0.5, goal_distance=0.08)
+    phases, q, t = [], hubrobo.stance_q(), 5.0
+    while not schedule.done:
+        phase = schedule.plan_next(q, t)
+        phases.append(phase)
+        q, t = phase.plan.q[-1], phase.t1
+    return phases
+
+
+def test_phase_by_phase_equals_the_one_shot_plan(hubrobo, crawl_phases):
+    whole = plan_crawl(hubrobo, CrawlGait(), "ramp", 0.5, cycles=1)
+    assert [(p.kind, p.limb) for p in crawl_phases] == [
+        (k, limb if k == "leg" else None) for limb in CrawlGait().order for k in ("leg", "base")]
+    assert crawl_phases[-1].t1 - crawl_phases[0].t0 == pytest.approx(whole.t[-1] - whole.t[0])
+    # the same configuration at every phase boundary
+    for phase in crawl_phases:
+        k = int(round((phase.t1 - crawl_phases[0].t0) / whole.dt))
+        assert np.allclose(pin.difference(hubrobo.model, phase.plan.q[-1], whole.q[k]), 0.0,
+                           atol=1e-6)
+    commands = [c for p in crawl_phases for c in p.commands]
+    assert [(round(t - 5.0, 6), limb, what) for t, limb, what in commands] == [
+        (round(t, 6), limb, what) for t, limb, what in sorted(whole.gripper_commands)]
+    legs = [p for p in crawl_phases if p.kind == "leg"]
+    assert all(p.lrst_solve_ms is not None and p.lrst_solve_ms > 0 for p in legs)
+    assert all(p.verdict == "ok" for p in crawl_phases)
+
+
+def test_stitch_carries_the_running_phase_into_the_next(crawl_phases):
+    current, following = crawl_phases[0], crawl_phases[1]
+    now = current.t0 + 0.7
+    times, pos, vel = stitch(current, following, now)
+    assert times[0] > 0 and np.all(np.diff(times) > 0)
+    assert np.allclose(vel[-1], 0.0)
+    assert now + times[-1] == pytest.approx(following.t1)
+    # every remaining point of the running phase is kept, at its own time
+    t_cur = current.t0 + current.plan.t
+    ahead = t_cur > now + 1e-9
+    n = int(ahead.sum())
+    assert np.allclose(now + times[:n], t_cur[ahead])
+    assert np.allclose(pos[:n], current.plan.joint_positions[ahead])
+    with pytest.raises(ValueError, match="nothing left"):
+        stitch(current, None, current.t1 + 1.0)
+
+
+def test_a_late_phase_is_shifted_not_squeezed(crawl_phases):
+    late = crawl_phases[1].shifted(crawl_phases[0].t1 + 2.0)
+    assert late.duration == crawl_phases[1].duration
+    times, _, _ = stitch(crawl_phases[0], late, crawl_phases[0].t1 - 0.1)
+    assert np.max(np.diff(times)) == pytest.approx(2.0, abs=1e-9)  # a hold, then the phase
+
+
+def test_the_next_phase_starts_from_the_measured_base(hubrobo, crawl_phases):
+    q_measured = hubrobo.with_base(hubrobo.stance_q(), pin.SE3(pin.exp3(np.array(
+        [0.0, 0.0, 0.05])), np.array([0.003, -0.002, 0.112])))
+    q = joints_at_end(hubrobo, crawl_phases[0], q_measured)
+    assert np.allclose(q[:7], q_measured[:7])
+    for limb in hubrobo.limbs.values():
+        assert np.allclose(q[limb.q_idx], crawl_phases[0].plan.q[-1][limb.q_idx])
+    schedule = Schedule(hubrobo, CrawlGait(), "bl", 0.0, goal_distance=0.08)
+    phase = schedule.plan_next(q_measured, 0.0)  # the grippers stay where they are measured
+    supports = [n for n in hubrobo.limb_names if n != phase.limb]
+    start = K.gripper_tasks(hubrobo, q_measured)
+    end = K.gripper_tasks(hubrobo, phase.plan.q[-1])
+    assert all(np.linalg.norm(end[n] - start[n]) < 1e-3 for n in supports)
+
+
+def test_goal_distance_sets_the_number_of_cycles(hubrobo, dual_arm):
+    assert len(Schedule(hubrobo, CrawlGait(), "bl", 0.0, goal_distance=0.40).steps) == 40
+    assert len(Schedule(dual_arm, SingleStep(), "ramp", 0.5).steps) == 1
+    with pytest.raises(ValueError, match="goal_distance must be a positive"):
+        Schedule(hubrobo, CrawlGait(), "bl", 0.0, goal_distance=-1.0)
