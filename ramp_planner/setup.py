@@ -24,6 +24,7 @@ setup(
     entry_points={
         "console_scripts": [
             "ramp-describe = ramp_planner.describe:main",
+            "ramp-planner = ramp_planner.planner_node:main",
         ],
     },
 )

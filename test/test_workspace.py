@@ -14,7 +14,7 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("ramp_msgs_py", "ramp_planner", "ramp_sim_bridge", "ramp_bringup_scripts")
 # package -> executables `ros2 run` must find (they arrive with the issues that build them)
-EXECUTABLES = {"ramp_planner": ("describe",), "ramp_sim_bridge": ("sim_bridge",),
+EXECUTABLES = {"ramp_planner": ("describe", "planner"), "ramp_sim_bridge": ("sim_bridge",),
                "ramp_bringup_scripts": ("record", "replay", "report")}
 # the command-line tools among them answer --help (nodes are run by their own tests over DDS)
 TOOLS = (("ramp_planner", "describe"), ("ramp_bringup_scripts", "record"),
@@ -69,7 +69,8 @@ def test_ros2_run_runs_describe():
     assert set(described["limbs"]) == {"lf", "lh", "rh", "rf"}
 
 
-@pytest.mark.parametrize("script", ["ramp-describe", "ramp-sim-bridge"])
+@pytest.mark.parametrize("script", ["ramp-describe", "ramp-planner", "ramp-sim-bridge",
+                                    "ramp-record", "ramp-replay", "ramp-report"])
 def test_console_scripts_for_pip_users_exist(script):
     exe = Path(sys.prefix) / "bin" / script
     assert exe.is_file() and os.access(exe, os.X_OK), exe

@@ -12,4 +12,5 @@ class GripperState(IntEnum):
 
 # Kinds of ramp/events (a JSON object each, {"t", "kind", ...}).
 EVENT_KINDS = ("phase_start", "grasped", "released", "grasp_failed", "detached", "singularity",
-               "joint_limit", "goal_reached", "timeout", "error")
+               "joint_limit", "goal_reached", "timeout", "error",
+               "slowdown", "hold")  # the planner's reactions: slower swing; stop stepping

@@ -20,12 +20,13 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
+from ramp_msgs_py.params import float_param, int_param
 from ramp_msgs_py.enums import GripperState
 from ramp_planner.robots import SPECS, load_robot
 from rosgraph_msgs.msg import Clock
@@ -36,14 +37,7 @@ from trajectory_msgs.msg import JointTrajectory
 from .simulator import G0, SimParams, Simulator
 
 
-def _float(name, default, lo, hi, text):
-    return name, float(default), ParameterDescriptor(
-        description=text, floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi)])
-
-
-def _int(name, default, lo, hi, text):
-    return name, int(default), ParameterDescriptor(
-        description=text, integer_range=[IntegerRange(from_value=lo, to_value=hi)])
+_float, _int = float_param, int_param  # the table below reads better short
 
 
 PARAMETERS = (

@@ -1,0 +1,378 @@
+"""The RAMP planner node: plans each gait phase from the measured state and drives the robot
+through joint_trajectory_controller/joint_trajectory and the gripper commands.
+
+    ros2 run ramp_planner planner --ros-args -p robot:=hubrobo -p method:=ramp -p alpha:=0.5
+
+It waits for joint_states, odom and every gripper's state; then, phase by phase (schedule.py),
+it plans from the measured base with the joints where the running phase ends, and publishes
+the rest of the running phase joined to the next one, before it is due. Gripper commands go
+out at their times. Reaction-aware: when a support gripper's tension passes
+``safety_fraction`` of ``holding_force`` it slows the rest of the running phase (``slowdown``);
+a detached support, a flagged plan (singular, joint limit) or stale joint states (older than
+``stale_timeout`` wall seconds) make it hold where the robot is, with an event and an ERROR
+diagnostic. The node only converts messages and keeps time; the planning is the core's.
+"""
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from ramp_msgs_py import conversions as cv
+from ramp_msgs_py import qos, topics
+from ramp_msgs_py.enums import GripperState
+from ramp_msgs_py.params import float_param, text_param
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String, UInt8
+from trajectory_msgs.msg import JointTrajectory
+
+from .gait import CrawlGait, SingleStep
+from .lrst import LrstWeights
+from .plan import METHODS
+from .reaction import GripperReading, ReactionMonitor, Verdict
+from .robots import SPECS, load_robot
+from .schedule import Schedule, joints_at_end, stitch
+from .state import configuration
+
+LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
+
+PARAMETERS = (
+    text_param("robot", "hubrobo", f"robot model: {' | '.join(SPECS)}"),
+    text_param("method", "ramp", f"swing and distribution: {' | '.join(METHODS)}"),
+    float_param("alpha", 0.5, 0.0, 1.0, "momentum distribution factor"),
+    float_param("stride", 0.08, 0.0, 0.3, "step length along +x, m"),
+    float_param("step_height", 0.04, 0.0, 0.2, "swing height above the start, m"),
+    float_param("lift", 0.01, 0.0, 0.05, "release lift and grasp lowering (HubRobo), m"),
+    float_param("swing_period", 1.5, 0.2, 20.0, "a leg phase (lifts included), s"),
+    float_param("base_move", 0.02, 0.0, 0.1, "base move between swings (HubRobo), m"),
+    float_param("base_period", 1.5, 0.2, 20.0, "duration of a base move, s"),
+    float_param("goal_distance", 0.40, 0.0, 10.0, "walk this far along +x (HubRobo), m"),
+    float_param("w_force", 1.0, 0.0, 1e4, "LRST weight of max|dL_lin/dt|"),
+    float_param("w_moment", 1.0, 0.0, 1e4, "LRST weight of max|dL_ang/dt|"),
+    float_param("w_hmax", 15.0, 0.0, 1e4, "LRST weight of |h - max z|"),
+    float_param("w_hmean", 15.0, 0.0, 1e4, "LRST weight of |h - mean z|"),
+    float_param("holding_force", 0.9, 1e-6, 1e4, "the grippers' holding force, N"),
+    float_param("safety_fraction", 0.7, 0.05, 1.0,
+                "slow down when a support tension passes this fraction of the holding force"),
+    float_param("slowdown", 2.0, 1.0, 10.0, "time stretch of the rest of a phase on caution"),
+    float_param("stale_timeout", 2.0, 0.05, 600.0, "hold when joint_states are older, wall s"),
+    float_param("start_delay", 0.2, 0.0, 60.0, "first phase this long after the state, s"),
+    float_param("rate", 50.0, 1.0, 1000.0, "control loop rate, Hz of the node's clock"),
+)
+
+
+class Planner(Node):
+    """Raises ValueError or a ParameterException on bad parameters, before publishing."""
+
+    def __init__(self, **kwargs):
+        super().__init__("planner", **kwargs)
+        for name, default, descriptor in PARAMETERS:
+            self.declare_parameter(name, default, descriptor)
+        get = lambda n: self.get_parameter(n).value  # noqa: E731
+        robot_name, method = get("robot"), get("method")
+        if robot_name not in SPECS:
+            raise ValueError(f"robot must be one of {', '.join(SPECS)}, not {robot_name!r}")
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
+        self.robot = load_robot(robot_name)
+        if robot_name == "hubrobo":
+            gait = CrawlGait(stride=get("stride"), step_height=get("step_height"),
+                             lift=get("lift"), leg_phase_time=get("swing_period"),
+                             base_step=get("base_move"), base_time=get("base_period"))
+        else:
+            gait = SingleStep(stride=get("stride"), step_height=get("step_height"),
+                              swing_time=get("swing_period"))
+        weights = LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"), get("w_hmean"))
+        self.schedule = Schedule(self.robot, gait, method, get("alpha"),
+                                 get("goal_distance") if robot_name == "hubrobo" else None,
+                                 weights)
+        self.monitor = ReactionMonitor(get("holding_force"), get("safety_fraction"),
+                                       self.robot.surface_normal)
+        self.slowdown, self.stale_timeout = get("slowdown"), get("stale_timeout")
+        self.start_delay = get("start_delay")
+        self.limbs = self.robot.limb_names
+
+        self.pub_traj = self.create_publisher(JointTrajectory, topics.JOINT_TRAJECTORY,
+                                              qos.COMMAND)
+        self.pub_grip = {lb: self.create_publisher(Bool, topics.gripper_command(lb), qos.COMMAND)
+                         for lb in self.limbs}
+        self.pub_events = self.create_publisher(String, topics.EVENTS, qos.EVENTS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.STREAM)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, qos.STREAM)
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos.STREAM)
+        for lb in self.limbs:
+            self.create_subscription(UInt8, topics.gripper_state(lb),
+                                     lambda m, lb=lb: self._states.__setitem__(lb, m.data),
+                                     qos.LATCHED)
+            self.create_subscription(WrenchStamped, topics.gripper_wrench(lb),
+                                     lambda m, lb=lb: self._on_wrench(lb, m), qos.STREAM)
+        self._joints = None  # (names, positions, wall time of receipt)
+        self._odom = None
+        self._states: dict[str, int] = {}
+        self._forces: dict[str, np.ndarray] = {}
+        self.current = self.following = None
+        self.commands: list[tuple[float, str, str]] = []
+        self.mode = "waiting"  # waiting | stepping | holding | done
+        self.problem = ""
+        self.slowed = False
+        self.plan_times_ms: list[float] = []
+        self.create_timer(1.0 / get("rate"), self._tick)
+        self.create_timer(0.5, self._publish_diagnostics)
+        # Planning takes a good part of a second: it runs in a thread of its own, so that the
+        # loop keeps sending gripper commands on time and the node's clock stays current.
+        self._lock = threading.Lock()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._q_latest = None
+        self._worker = threading.Thread(target=self._planning_loop, name="planning",
+                                        daemon=True)
+        self._worker.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        self._worker.join(timeout=30.0)
+
+    # --- inputs ------------------------------------------------------------------------------
+    def _on_joints(self, msg: JointState) -> None:
+        names, pos, _, _, _ = cv.joint_state_to_arrays(msg)
+        self._joints = (names, pos, time.monotonic())
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self._odom = cv.odometry_to_arrays(msg)
+
+    def _on_wrench(self, limb: str, msg: WrenchStamped) -> None:
+        force, _, _ = cv.wrench_to_arrays(msg)
+        if np.all(np.isfinite(force)):
+            self._forces[limb] = force
+
+    def _measured_q(self):
+        """q from the latest joint_states and odom, or None with self.problem set."""
+        if self._joints is None or self._odom is None or len(self._states) < len(self.limbs):
+            self.problem = "waiting for joint_states, odom and every gripper state"
+            return None
+        names, pos, _ = self._joints
+        p, quat, _, _, _ = self._odom
+        try:
+            return configuration(self.robot, names, pos, p, quat)
+        except ValueError as exc:
+            self.problem = f"bad measured state: {exc}"
+            return None
+
+    # --- the loop ------------------------------------------------------------------------------
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _tick(self) -> None:
+        if self.mode in ("holding", "done"):
+            return
+        now = self.now()
+        if self._joints is not None and time.monotonic() - self._joints[2] > self.stale_timeout:
+            self._hold(f"joint_states are older than {self.stale_timeout:g} s", kind="hold")
+            return
+        q = self._measured_q()
+        if q is None:
+            if self.mode == "stepping":
+                self._hold(self.problem, kind="hold")
+            return
+        self.problem = ""
+        self._send_commands(now)
+        with self._lock:
+            if self._watch_reactions(now):
+                return
+        self._q_latest = q
+        with self._lock:
+            if self.current is None or (self.following is None and not self.schedule.done):
+                self._wake.set()  # the planning thread has work
+            if self.current is None:
+                return
+            if now >= self.current.t1:
+                if self.following is None and self.schedule.done:
+                    self.mode = "done"
+                    advance = float(self._odom[0][0] - self.schedule.base0.translation[0])
+                    self._event("goal_reached", distance_m=round(advance, 6))
+                elif self.following is not None:
+                    self.current, self.following, self.slowed = self.following, None, False
+
+    def _planning_loop(self) -> None:
+        """Plan the first phase from the measured state, then each next one from the measured
+        base with the joints where the running phase ends; place and publish it."""
+        while not self._stop.is_set():
+            self._wake.wait(timeout=0.5)
+            self._wake.clear()
+            if self._stop.is_set() or self.mode in ("holding", "done"):
+                continue
+            q = self._q_latest
+            with self._lock:
+                first = self.current is None
+                need = first or (self.following is None and not self.schedule.done)
+                start = q if first else (joints_at_end(self.robot, self.current, q)
+                                         if need else None)
+            if not need or q is None:
+                continue
+            phase = self._plan(start)
+            if phase is None:
+                continue
+            with self._lock:
+                if first:
+                    self.current = self._place(phase, self.now() + self.start_delay)
+                    self.mode = "stepping"
+                else:  # planning takes time: never start in the past
+                    self.following = self._place(phase, max(self.current.t1,
+                                                            self.now() + LEAD))
+                self._publish()
+
+    def _plan(self, q):
+        """Plan the schedule's next phase (placed later); on a flagged plan, hold and say so."""
+        wall = time.perf_counter()
+        phase = self.schedule.plan_next(q, 0.0)
+        self.plan_times_ms.append(1e3 * (time.perf_counter() - wall))
+        for w in phase.warnings:
+            self.get_logger().warning(w)
+        if phase.verdict != "ok":
+            kind = {"singular": "singularity", "joint_limit": "joint_limit"}.get(phase.verdict,
+                                                                               "hold")
+            self._hold(f"phase {phase.index} ({phase.kind} {phase.limb or ''}) is flagged "
+                       f"{phase.verdict}", kind=kind)
+            return None
+        return phase
+
+    def _place(self, phase, t0: float):
+        """The phase at its start time, its gripper commands queued, announced."""
+        phase = phase.shifted(t0)
+        self._event("phase_start", phase=phase.index, what=phase.kind, limb=phase.limb,
+                    t0=round(phase.t0, 6), plan_ms=round(self.plan_times_ms[-1], 3),
+                    lrst_solve_ms=(None if phase.lrst_solve_ms is None
+                                   else round(phase.lrst_solve_ms, 3)))
+        self.commands = sorted(self.commands + phase.commands)
+        return phase
+
+    def _publish(self) -> None:
+        """The rest of the running phase and the next one, timed from now."""
+        now = self.now()
+        times, pos, vel = stitch(self.current, self.following, now)
+        self.pub_traj.publish(cv.joint_trajectory(self.current.plan.joint_names, times, pos,
+                                                  vel))
+
+    def _send_commands(self, now: float) -> None:
+        while self.commands and self.commands[0][0] <= now:
+            _, limb, what = self.commands.pop(0)
+            self.pub_grip[limb].publish(Bool(data=what == "grasp"))
+
+    def _watch_reactions(self, now: float) -> bool:
+        """React to the support grippers' tension; True if the robot is now held."""
+        swing = self.current.limb if self.current is not None else None
+        support = {lb for lb in self.limbs if lb != swing}
+        readings = [GripperReading(lb, now, self._forces.get(lb, np.zeros(3)),
+                                   self._states.get(lb) == GripperState.GRASPING,
+                                   self._states.get(lb) == GripperState.DETACHED)
+                    for lb in self.limbs]
+        verdict = self.monitor.verdict(readings, support)
+        if verdict is Verdict.DETACHED:
+            self._hold("a support gripper detached", kind="hold")
+            return True
+        if (verdict is Verdict.CAUTION and not self.slowed and self.current is not None
+                and now < self.current.t1):
+            self.slowed = True
+            self._stretch(now)
+        return False
+
+    def _stretch(self, now: float) -> None:
+        """Slow the rest of the running phase by ``slowdown`` and push the next one back."""
+        cur = self.current
+        t1_before = cur.t1
+        rest = t1_before - now
+        extra = rest * (self.slowdown - 1.0)
+        plan = cur.plan
+        t = plan.t - plan.t[0]
+        cut = now - cur.t0
+        stretched = np.where(t > cut, cut + (t - cut) * self.slowdown, t)
+        scale = np.where(t > cut, 1.0 / self.slowdown, 1.0)
+        plan.t = plan.t[0] + stretched
+        plan.v = plan.v * scale[:, None]
+        for i, (tc, limb, what) in enumerate(self.commands):
+            if now < tc <= t1_before + 1e-9:  # inside the running phase: stretched with it
+                self.commands[i] = (now + (tc - now) * self.slowdown, limb, what)
+            elif tc > t1_before + 1e-9:  # later phases: pushed back
+                self.commands[i] = (tc + extra, limb, what)
+        if self.following is not None:
+            self.following = self.following.shifted(self.following.t0 + extra)
+        self._event("slowdown", phase=cur.index, factor=self.slowdown,
+                    rest_s=round(rest, 6))
+        self._publish()
+
+    def _hold(self, reason: str, kind: str) -> None:
+        """Stop stepping: hold the measured joints, say why."""
+        if self.mode == "holding":
+            return
+        self.mode, self.problem = "holding", reason
+        if self._joints is not None:
+            names, pos, _ = self._joints
+            if len(names) == len(pos) and np.all(np.isfinite(pos)):
+                self.pub_traj.publish(cv.joint_trajectory(names, [0.1], [list(pos)],
+                                                          [[0.0] * len(names)]))
+        self._event(kind, reason=reason)
+        self.get_logger().error(f"holding: {reason}")
+
+    def _event(self, kind: str, **info) -> None:
+        self.pub_events.publish(cv.event(self.now(), kind, **info))
+
+    def _publish_diagnostics(self) -> None:
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        level = {"holding": DiagnosticStatus.ERROR, "waiting": DiagnosticStatus.WARN}.get(
+            self.mode, DiagnosticStatus.OK)
+        st = DiagnosticStatus(name="planner", hardware_id=self.robot.name, level=level,
+                              message=self.problem or self.mode)
+        st.values = [KeyValue(key="mode", value=self.mode),
+                     KeyValue(key="phase", value=str(getattr(self.current, "index", -1))),
+                     KeyValue(key="last_plan_ms",
+                              value=f"{self.plan_times_ms[-1]:.1f}" if self.plan_times_ms
+                              else "")]
+        msg.status.append(st)
+        readings = [GripperReading(lb, 0.0, self._forces.get(lb, np.zeros(3)),
+                                   self._states.get(lb) == GripperState.GRASPING)
+                    for lb in self.limbs]
+        for m in self.monitor.margins(readings):
+            g = DiagnosticStatus(name=f"planner: gripper {m.limb}", hardware_id=self.robot.name,
+                                 level=(DiagnosticStatus.WARN
+                                        if m.fraction > self.monitor.safety_fraction
+                                        else DiagnosticStatus.OK),
+                                 message=f"tension {m.fraction:.0%} of the holding force")
+            g.values = [KeyValue(key="tension_N", value=f"{m.tension_N:.4f}"),
+                        KeyValue(key="margin_N", value=f"{m.margin_N:.4f}")]
+            msg.status.append(g)
+        self.pub_diag.publish(msg)
+
+
+def main(args=None) -> int:
+    """Init, build (validating the parameters), spin, shut down cleanly."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = Planner()
+        except (ValueError, ParameterException) as exc:
+            print(f"planner: bad parameters: {exc}", file=sys.stderr)
+            return 1
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.stop()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

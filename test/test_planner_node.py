@@ -1,0 +1,180 @@
+"""The planner node over real DDS, with the sim_bridge node, both started as `ros2 run` does:
+they complete a crawl-gait cycle on HubRobo, every trajectory is one a
+joint_trajectory_controller accepts; bad inputs and parameters give a diagnostic, no crash."""
+import json
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from ramp_msgs_py import conversions as cv
+from ramp_msgs_py import qos, topics
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String, UInt8
+from test_workspace import ros2_run_path
+from trajectory_msgs.msg import JointTrajectory
+
+from ramp_bringup_scripts.processes import ProcessGroup
+from ramp_msgs_py.naming import robot_joint_names
+
+PLANNER = ros2_run_path("ramp_planner", "planner")
+SIM = ros2_run_path("ramp_sim_bridge", "sim_bridge")
+TERMINAL = {"goal_reached", "detached", "singularity", "joint_limit", "error", "hold"}
+
+
+class Probe:
+    """A test node that listens to the planner's outputs (and can fake the robot)."""
+
+    def __init__(self):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("planner_probe", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.events, self.trajectories, self.diag = [], [], {}
+        n = self.node
+        n.create_subscription(String, topics.EVENTS,
+                              lambda m: self.events.append(json.loads(m.data)), qos.EVENTS)
+        n.create_subscription(JointTrajectory, topics.JOINT_TRAJECTORY,
+                              self.trajectories.append, qos.COMMAND)
+        n.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.STREAM)
+
+    def _on_diag(self, msg):
+        for st in msg.status:
+            self.diag[st.name] = st
+
+    def wait_for(self, condition, what, timeout=240.0, procs=None):
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if procs is not None and procs.exited():
+                raise AssertionError(f"{procs.exited()} exited while waiting for {what}")
+            assert time.monotonic() < deadline, f"timed out waiting for {what}"
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def run(exe, *params):
+    """argv of an installed executable under this interpreter (what its shebang finds in a
+    sourced shell), with ROS parameters."""
+    argv = [sys.executable, str(exe), "--ros-args"]
+    for p in params:
+        argv += ["-p", p]
+    return argv
+
+
+@pytest.fixture
+def probe():
+    p = Probe()
+    yield p
+    p.close()
+
+
+def accepted_by_jtc(msg: JointTrajectory, joints, lower, upper) -> None:
+    """What joint_trajectory_controller checks: all joints, strictly increasing times,
+    positions and velocities for every point, zero velocity at the end; and ours: finite,
+    inside the joint limits."""
+    assert sorted(msg.joint_names) == sorted(joints)
+    times = [cv.from_time(p.time_from_start) for p in msg.points]
+    assert times[0] > 0 and all(b > a for a, b in zip(times, times[1:]))
+    pos = np.array([p.positions for p in msg.points])
+    vel = np.array([p.velocities for p in msg.points])
+    assert pos.shape == vel.shape == (len(times), len(joints))
+    assert np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))
+    assert np.allclose(vel[-1], 0.0)
+    order = [joints.index(n) for n in msg.joint_names]
+    assert np.all(pos >= lower[order] - 1e-9) and np.all(pos <= upper[order] + 1e-9)
+
+
+def test_planner_and_sim_bridge_complete_a_crawl_cycle(probe, tmp_path, hubrobo):
+    with ProcessGroup(tmp_path / "logs") as procs:
+        # like hardware (real time): flat out, the sim's streams outrun a Python planner
+        procs.start("sim_bridge", run(SIM, "robot:=hubrobo", "real_time_factor:=1.0"))
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=ramp", "alpha:=0.5",
+                                   "goal_distance:=0.08", "use_sim_time:=true"))
+        probe.wait_for(lambda: any(e["kind"] in TERMINAL for e in probe.events),
+                       "the end of the cycle", procs=procs)
+    kinds = [e["kind"] for e in probe.events]
+    logs = {p.name: p.read_text()[-2000:] for p in (tmp_path / "logs").iterdir()}
+    assert "goal_reached" in kinds, (probe.events, logs)
+    assert "detached" not in kinds and "grasp_failed" not in kinds, (probe.events, logs)
+    starts = [e for e in probe.events if e["kind"] == "phase_start"]
+    assert [(e["what"], e["limb"]) for e in starts] == [
+        (k, limb if k == "leg" else None) for limb in ("lh", "rh", "lf", "rf")
+        for k in ("leg", "base")]
+    assert all(e["lrst_solve_ms"] > 0 for e in starts if e["what"] == "leg")
+    goal = next(e for e in probe.events if e["kind"] == "goal_reached")
+    assert goal["distance_m"] == pytest.approx(0.08, abs=0.01)  # four base moves of 0.02 m
+    joints = list(robot_joint_names("hubrobo"))
+    limb_q = {n: i for lb in hubrobo.limbs.values() for n, i in zip(lb.joint_names, lb.q_idx)}
+    lower = np.array([hubrobo.model.lowerPositionLimit[limb_q[n]] for n in joints])
+    upper = np.array([hubrobo.model.upperPositionLimit[limb_q[n]] for n in joints])
+    assert len(probe.trajectories) >= 8
+    for msg in probe.trajectories:
+        accepted_by_jtc(msg, joints, lower, upper)
+
+
+def fake_robot(probe, names, positions):
+    n = probe.node
+    js = n.create_publisher(JointState, topics.JOINT_STATES, qos.STREAM)
+    odom = n.create_publisher(Odometry, topics.ODOM, qos.STREAM)
+    states = [n.create_publisher(UInt8, topics.gripper_state(lb), qos.LATCHED)
+              for lb in ("lf", "lh", "rh", "rf")]
+    for s in states:
+        s.publish(UInt8(data=1))
+    msg = JointState(name=names, position=positions)
+    o = Odometry()
+    o.pose.pose.position.z, o.pose.pose.orientation.w = 0.11, 1.0
+    return lambda: (js.publish(msg), odom.publish(o))
+
+
+@pytest.mark.parametrize("what,names,positions", [
+    ("nan", None, float("nan")),
+    ("names", ["spider_joint"], 0.0),
+])
+def test_bad_joint_states_give_a_diagnostic_and_no_command(probe, tmp_path, hubrobo, what,
+                                                           names, positions):
+    joints = list(hubrobo.joint_names)
+    q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
+    if names is not None:
+        joints = names + joints[1:]
+    else:
+        q[3] = positions
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("planner", run(PLANNER, "robot:=hubrobo"))
+        publish = fake_robot(probe, joints, q)
+
+        def diagnosed():
+            publish()
+            st = probe.diag.get("planner")
+            return st is not None and "bad measured state" in st.message
+        probe.wait_for(diagnosed, "the planner's diagnostic", timeout=60, procs=procs)
+        assert procs.exited() == {}
+    assert probe.trajectories == []
+
+
+@pytest.mark.parametrize("param,message", [
+    ("alpha:=1.5", "alpha"), ("method:=fast", "method must be one of"),
+    ("robot:=spider", "robot must be one of"),
+])
+def test_bad_parameters_stop_the_planner_with_a_message(tmp_path, param, message):
+    import subprocess
+    out = subprocess.run(run(PLANNER, param), capture_output=True, text=True, timeout=120)
+    assert out.returncode != 0 and message in out.stdout + out.stderr
+
+
+def test_a_bad_parameter_file_stops_the_planner(tmp_path):
+    import subprocess
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("planner:\n  ros__parameters:\n    alpha: [not, a, number\n")
+    out = subprocess.run([sys.executable, str(PLANNER), "--ros-args", "--params-file", str(bad)],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode != 0 and ("params" in (out.stderr + out.stdout).lower()
+                                    or "yaml" in (out.stderr + out.stdout).lower())
