@@ -32,12 +32,12 @@ $(VENV)/.packages-installed: $(VENV)/.requirements-installed $(PACKAGE_FILES)
 	rm -rf $(addsuffix /build,$(PACKAGES)) $(addsuffix /*.egg-info,$(PACKAGES))
 	touch $@
 
-# Until the scenario runner lands: the models, then two of the paper's cases planned offline
-# by the planning core and executed in the simulator core.
+# The models, then one of the paper's cases end to end: sim_bridge, planner and record over
+# DDS, the run folder (bag, summary.json, report/) in runs/demo/, and its summary.
 demo: setup
 	$(VENV)/lib/ramp_planner/describe --robot all
-	$(VENV)/bin/python -m ramp_bringup_scripts.offline --scenario hubrobo_pmd
-	$(VENV)/bin/python -m ramp_bringup_scripts.offline --scenario dual_arm_pmd
+	rm -rf runs/demo/dual_arm_pmd
+	$(VENV)/lib/ramp_bringup_scripts/run_scenario --scenario dual_arm_pmd --out runs/demo/dual_arm_pmd
 
 test: setup
 	$(VENV)/bin/python -m pytest test

@@ -26,6 +26,7 @@ setup(
             "ramp-record = ramp_bringup_scripts.record:main",
             "ramp-replay = ramp_bringup_scripts.replay:main",
             "ramp-report = ramp_bringup_scripts.report:main",
+            "ramp-run-scenario = ramp_bringup_scripts.run_scenario:main",
         ],
     },
 )

@@ -18,7 +18,10 @@ import time
 from functools import partial
 
 import rclpy
+from ramp_msgs_py import qos
+from ramp_msgs_py.naming import LIMBS
 from ramp_msgs_py.qos import qos_to_dict, subscription_for
+from ramp_msgs_py.topics import design_topics
 from ramp_msgs_py.schemas import message_definition
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
@@ -40,11 +43,16 @@ class Recorder(Node):
     """Discovers topics and writes every message it receives to a BagWriter."""
 
     def __init__(self, writer: BagWriter, topics: list[str] | None = None,
-                 discovery_period: float = 0.1):
+                 discovery_period: float = 0.1, expected: dict | None = None):
         super().__init__("ramp_recorder")
         self.writer = writer
         self.wanted = {self.resolve_topic_name(t) for t in topics} if topics else None
         self._recording: dict[str, object] = {}
+        self._types: dict[str, str] = {}
+        # Topics known in advance (name -> (type, QoS profile)) are subscribed to at once, so
+        # that nothing a node publishes right after it starts is missed by discovery.
+        for name, (type_name, profile) in (expected or {}).items():
+            self._subscribe(self.resolve_topic_name(name), type_name, profile)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         # Wall-clock timers: discovery and chunk flushes go on when sim time stands still.
         self.create_timer(discovery_period, self.discover, clock=wall)
@@ -63,22 +71,29 @@ class Recorder(Node):
             if not publishers:
                 continue
             type_name = types[0]
-            try:
-                cls = message_class(type_name)
-                schema = message_definition(type_name)
+            try:  # a type we cannot import or describe cannot be recorded
+                message_class(type_name)
+                message_definition(type_name)
             except (ImportError, AttributeError, ValueError) as exc:
                 self.get_logger().warning(f"not recording {name} ({type_name}): {exc}",
                                           once=True)
                 continue
-            offered = [p.qos_profile for p in publishers]
-            info = TopicInfo(name, type_name, [qos_to_dict(q) for q in offered],
-                             str(publishers[0].topic_type_hash))
-            self.writer.add_topic(info, schema)
-            self._recording[name] = self.create_subscription(
-                cls, name, partial(self._on_message, name), subscription_for(offered), raw=True)
-            self.get_logger().info(f"recording {name} [{type_name}]")
+            self._subscribe(name, type_name,
+                            subscription_for([p.qos_profile for p in publishers]))
+
+    def _subscribe(self, name: str, type_name: str, profile) -> None:
+        self._types[name] = type_name
+        self._recording[name] = self.create_subscription(
+            message_class(type_name), name, partial(self._on_message, name), profile, raw=True)
+        self.get_logger().info(f"recording {name} [{type_name}]")
 
     def _on_message(self, topic: str, data: bytes) -> None:
+        if topic not in self.writer.topics:  # its channel, with the publishers' offered QoS
+            publishers = self.get_publishers_info_by_topic(topic)
+            self.writer.add_topic(TopicInfo(
+                topic, self._types[topic], [qos_to_dict(p.qos_profile) for p in publishers],
+                str(publishers[0].topic_type_hash) if publishers else ""),
+                message_definition(self._types[topic]))
         self.writer.write(topic, self.get_clock().now().nanoseconds, data)
 
     def _flush(self) -> None:
@@ -104,6 +119,8 @@ def main(args=None) -> int:
     parser.add_argument("--topics", nargs="*", default=None, help="record only these topics")
     parser.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd")
     parser.add_argument("--chunk-size", type=int, default=1 << 20, help="bytes")
+    parser.add_argument("--robot", choices=sorted(LIMBS), default=None,
+                        help="subscribe to that robot's DESIGN.md topics from the start")
     parser.add_argument("--meta", nargs="*", default=[], metavar="KEY=VALUE",
                         help="entries for metadata.yaml's custom_data (the run's identity)")
     opts = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
@@ -118,7 +135,11 @@ def main(args=None) -> int:
     rclpy.init(args=argv)
     node = None
     try:
-        node = Recorder(writer, opts.topics)
+        expected = None
+        if opts.robot:
+            expected = {n: (t, getattr(qos, p))
+                        for n, (t, p) in design_topics(LIMBS[opts.robot]).items()}
+        node = Recorder(writer, opts.topics, expected=expected)
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

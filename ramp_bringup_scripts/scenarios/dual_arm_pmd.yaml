@@ -12,5 +12,5 @@ planner:
   step_height: 0.07
   swing_period: 2.0
 sim:
-  real_time_factor: 0.0
+  real_time_factor: 1.0  # like hardware: flat out, the streams outrun the Python planner
   gravity: 0.0

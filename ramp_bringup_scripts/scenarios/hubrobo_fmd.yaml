@@ -18,7 +18,7 @@ planner:
   base_period: 1.5
   goal_distance: 0.40
 sim:
-  real_time_factor: 0.0
+  real_time_factor: 1.0  # like hardware: flat out, the streams outrun the Python planner
   contact_stiffness: 4000.0
   contact_damping: 1.0
   holding_force: 0.9

@@ -24,3 +24,22 @@ def gripper_state(limb: str) -> str:
 def gripper_command(limb: str) -> str:
     """Bool: true grasp, false release."""
     return f"grippers/{limb}/command"
+
+
+def design_topics(limbs) -> dict[str, tuple[str, str]]:
+    """Every topic of DESIGN.md for a robot with these limbs: name -> (message type, name of
+    its QoS profile in qos.py). A recorder subscribes to them before anyone publishes."""
+    out = {JOINT_STATES: ("sensor_msgs/msg/JointState", "STREAM"),
+           ODOM: ("nav_msgs/msg/Odometry", "STREAM"),
+           JOINT_TRAJECTORY: ("trajectory_msgs/msg/JointTrajectory", "COMMAND"),
+           BASE_TRAJECTORY: ("trajectory_msgs/msg/MultiDOFJointTrajectory", "COMMAND"),
+           MARKERS: ("visualization_msgs/msg/MarkerArray", "STREAM"),
+           DIAGNOSTICS: ("diagnostic_msgs/msg/DiagnosticArray", "STREAM"),
+           EVENTS: ("std_msgs/msg/String", "EVENTS"),
+           CLOCK: ("rosgraph_msgs/msg/Clock", "STREAM"),
+           ROBOT_DESCRIPTION: ("std_msgs/msg/String", "LATCHED")}
+    for limb in limbs:
+        out[gripper_wrench(limb)] = ("geometry_msgs/msg/WrenchStamped", "STREAM")
+        out[gripper_state(limb)] = ("std_msgs/msg/UInt8", "LATCHED")
+        out[gripper_command(limb)] = ("std_msgs/msg/Bool", "COMMAND")
+    return out

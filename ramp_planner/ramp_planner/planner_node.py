@@ -29,7 +29,7 @@ from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
 from ramp_msgs_py.enums import GripperState
-from ramp_msgs_py.params import float_param, text_param
+from ramp_msgs_py.params import float_param, int_param, text_param
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String, UInt8
 from trajectory_msgs.msg import JointTrajectory
@@ -66,6 +66,9 @@ PARAMETERS = (
     float_param("stale_timeout", 2.0, 0.05, 600.0, "hold when joint_states are older, wall s"),
     float_param("start_delay", 0.2, 0.0, 60.0, "first phase this long after the state, s"),
     float_param("rate", 50.0, 1.0, 1000.0, "control loop rate, Hz of the node's clock"),
+    int_param("wait_for_subscribers", 1, 0, 100,
+              "publish the first phase once this many subscribers take trajectories and events"
+              " (a recorder's too: DDS discovery can take seconds)"),
 )
 
 
@@ -98,6 +101,7 @@ class Planner(Node):
                                        self.robot.surface_normal)
         self.slowdown, self.stale_timeout = get("slowdown"), get("stale_timeout")
         self.start_delay = get("start_delay")
+        self.wait_for_subscribers = get("wait_for_subscribers")
         self.limbs = self.robot.limb_names
 
         self.pub_traj = self.create_publisher(JointTrajectory, topics.JOINT_TRAJECTORY,
@@ -217,6 +221,11 @@ class Planner(Node):
                 start = q if first else (joints_at_end(self.robot, self.current, q)
                                          if need else None)
             if not need or q is None:
+                continue
+            if first and min(self.pub_traj.get_subscription_count(),
+                             self.pub_events.get_subscription_count()) < self.wait_for_subscribers:
+                self.problem = (f"waiting for {self.wait_for_subscribers} subscribers of the "
+                                "trajectory and the events")
                 continue
             phase = self._plan(start)
             if phase is None:

@@ -1,0 +1,205 @@
+"""run_scenario: one scenario end to end, as separate processes over DDS.
+
+    ros2 run ramp_bringup_scripts run_scenario --scenario hubrobo_pmd --out runs/hubrobo_pmd
+
+Starts ``record`` (every topic, simulation time), then ``sim_bridge``, then ``planner``, each
+its own process (a ProcessGroup: none outlives the runner, even when one crashes); runs until
+a terminal event (goal reached, a detachment, a singularity, a joint limit, an error), a child
+exits, or the scenario's timeout in simulated seconds; stops the planner and the simulator,
+then the recorder, so that the bag holds the end; writes ``summary.json`` computed from the
+bag alone and the per-run plots in ``report/``. The runner's own verdicts (timeout, a crashed
+child) go into the bag as ``ramp/events``, so the summary can be recomputed from it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.node import Node
+from ramp_msgs_py import conversions as cv
+from ramp_msgs_py import events, qos, topics
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+
+from .processes import ProcessGroup
+from .scenarios import Scenario, load_scenario
+
+# The planner's parameters a scenario may set (others in its planner section are refused).
+PLANNER_KEYS = {"stride", "step_height", "lift", "swing_period", "base_move", "base_period",
+                "goal_distance", "w_force", "w_moment", "w_hmax", "w_hmean", "safety_fraction",
+                "slowdown", "stale_timeout"}
+SIM_KEYS = {"real_time_factor", "contact_stiffness", "contact_damping", "holding_force",
+            "gravity", "grasp_tolerance", "physics_rate", "publish_rate"}
+TERMINAL = set(events.OUTCOMES) | {"hold"}
+STARTUP_TIMEOUT = 120.0  # wall s for the processes to find each other and plan a first phase
+
+
+def ros_args(params: dict) -> list[str]:
+    out = ["--ros-args"]
+    for key, value in params.items():
+        text = str(value).lower() if isinstance(value, bool) else str(value)
+        out += ["-p", f"{key}:={text}"]
+    return out
+
+
+def executable(package: str, name: str) -> list[str]:
+    """argv prefix of an installed executable, run by this interpreter (as its shebang would
+    in a sourced environment)."""
+    from ament_index_python.packages import get_package_prefix
+    return [sys.executable, str(Path(get_package_prefix(package)) / "lib" / package / name)]
+
+
+class Runner(Node):
+    """Watches ramp/events and /clock; publishes the runner's own verdicts as events."""
+
+    def __init__(self):
+        super().__init__("ramp_runner")
+        self.events: list[dict] = []
+        self.sim_time = 0.0
+        self.pub_events = self.create_publisher(String, topics.EVENTS, qos.EVENTS)
+        self.create_subscription(String, topics.EVENTS, self._on_event, qos.EVENTS)
+        self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.STREAM)
+
+    def _on_event(self, msg: String) -> None:
+        try:
+            self.events.append(events.decode(msg.data))
+        except ValueError:
+            pass
+
+    def _on_clock(self, msg: Clock) -> None:
+        self.sim_time = cv.from_time(msg.clock)
+
+    def verdict(self, kind: str, **info) -> None:
+        self.pub_events.publish(cv.event(self.sim_time, kind, **info))
+
+    def subscribed(self, node_name: str, topic: str) -> bool:
+        return any(i.node_name == node_name for i in self.get_subscriptions_info_by_topic(topic))
+
+    def spin_until(self, condition, timeout: float, procs: ProcessGroup | None = None) -> bool:
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > deadline or (procs is not None and procs.exited()):
+                return False
+            rclpy.spin_once(self, timeout_sec=0.05)
+        return True
+
+
+def check_sections(scenario: Scenario) -> None:
+    for section, allowed in (("planner", PLANNER_KEYS | {"gait"}), ("sim", SIM_KEYS)):
+        unknown = set(getattr(scenario, section)) - allowed
+        if unknown:
+            raise ValueError(f"{scenario.path}: {section} has unknown parameters "
+                             f"{sorted(unknown)}; known: {sorted(allowed)}")
+
+
+def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
+        log=print) -> dict:
+    """Run ``scenario`` into the run folder ``out``; its summary."""
+    from .report import run_report
+    from .summary import summarize
+    check_sections(scenario)
+    out.mkdir(parents=True, exist_ok=True)
+    if any(out.iterdir()):
+        raise FileExistsError(f"run folder {out} is not empty")
+    sim = {k: v for k, v in scenario.sim.items()}
+    if real_time_factor is not None:
+        sim["real_time_factor"] = real_time_factor
+    sim.setdefault("real_time_factor", 1.0)
+    planner = {k: v for k, v in scenario.planner.items() if k != "gait"}
+    holding = sim.get("holding_force", 0.9)
+    meta = [f"scenario={scenario.name}", f"robot={scenario.robot}",
+            f"method={scenario.method}", f"alpha={scenario.alpha}", f"holding_force={holding}"]
+    rclpy.init()
+    runner = Runner()
+    try:
+        with ProcessGroup(out / "logs") as procs:
+            procs.start("record", executable("ramp_bringup_scripts", "record")
+                        + ["--out", str(out / "bag"), "--robot", scenario.robot, "--meta", *meta]
+                        + ros_args({"use_sim_time": True}))
+            if not runner.spin_until(lambda: "ramp_recorder" in runner.get_node_names(), 60,
+                                     procs):
+                raise RuntimeError(f"the recorder did not start: {procs.exited()}")
+            procs.start("sim_bridge", executable("ramp_sim_bridge", "sim_bridge")
+                        + ros_args({"robot": scenario.robot, **sim}))
+            if not runner.spin_until(lambda: all(runner.subscribed("ramp_recorder", t) for t in
+                                                 ("/clock", "/" + topics.JOINT_STATES)),
+                                     60, procs):
+                raise RuntimeError(f"the recorder never subscribed: {procs.exited()}")
+            procs.start("planner", executable("ramp_planner", "planner")
+                        + ros_args({"robot": scenario.robot, "method": scenario.method,
+                                    "alpha": scenario.alpha, "holding_force": holding,
+                                    # the simulator and the recorder take the trajectory;
+                                    # the recorder and this runner the events
+                                    "wait_for_subscribers": 2,
+                                    "use_sim_time": True, **planner}))
+            # the timeout counts from the first phase: starting up (DDS discovery among the
+            # processes takes seconds) is not the scenario's time
+            t_start, wall0, last_print = None, time.monotonic(), 0.0
+            end = None
+            while end is None:
+                rclpy.spin_once(runner, timeout_sec=0.05)
+                if t_start is None:
+                    first = next((e for e in runner.events if e["kind"] == "phase_start"), None)
+                    t_start = first["t"] if first is not None else None
+                    if t_start is None and time.monotonic() - wall0 > STARTUP_TIMEOUT:
+                        runner.verdict("error", what="the planner never started a phase")
+                        end = "error"
+                        break
+                done = next((e for e in runner.events if e["kind"] in TERMINAL), None)
+                if done is not None:
+                    end = done["kind"]
+                elif procs.exited():
+                    name, code = next(iter(procs.exited().items()))
+                    runner.verdict("error", what=f"{name} exited with code {code}")
+                    end = "error"
+                elif t_start is not None and runner.sim_time - t_start > scenario.timeout_s:
+                    runner.verdict("timeout", after_s=scenario.timeout_s)
+                    end = "timeout"
+                if time.monotonic() - last_print > 1.0:
+                    last_print = time.monotonic()
+                    phases = [e for e in runner.events if e["kind"] == "phase_start"]
+                    log(f"  {scenario.name}: sim {runner.sim_time:7.2f} s, wall "
+                        f"{last_print - wall0:6.1f} s, phases {len(phases)}"
+                        + (f", last {phases[-1].get('what')} {phases[-1].get('limb') or ''}"
+                           if phases else ""), flush=True)
+            settle = runner.sim_time + 0.5  # let the bag see the end of the motion
+            runner.spin_until(lambda: runner.sim_time >= settle, 10, procs)
+            log(f"  {scenario.name}: ended ({end}) at sim {runner.sim_time:.2f} s; stopping")
+            procs.stop(["planner", "sim_bridge"])
+            codes = procs.stop(["record"])
+            if codes["record"] != 0:
+                raise RuntimeError(f"the recorder ended with code {codes['record']}")
+    finally:
+        runner.destroy_node()
+        rclpy.try_shutdown()
+    summary = summarize(out / "bag")
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    run_report(out)
+    return summary
+
+
+def main(args=None) -> int:
+    parser = argparse.ArgumentParser(prog="ramp-run-scenario",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", required=True, help="a name of DESIGN.md or a YAML path")
+    parser.add_argument("--out", required=True, help="the run folder to create")
+    parser.add_argument("--real-time-factor", type=float, default=None,
+                        help="override the scenario's simulator speed")
+    argv = sys.argv[1:] if args is None else args
+    opts, _ = parser.parse_known_args(argv)
+    try:
+        scenario = load_scenario(opts.scenario)
+        summary = run(scenario, Path(opts.out), opts.real_time_factor)
+    except (ValueError, FileExistsError, FileNotFoundError, RuntimeError) as exc:
+        print(f"ramp-run-scenario: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

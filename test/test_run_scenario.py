@@ -1,0 +1,136 @@
+"""run_scenario end to end (sim_bridge, planner and record as processes over DDS), and every
+figure of its summary.json recomputed here from the bag with an independent reader."""
+import json
+import math
+import subprocess
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+from test_workspace import ros2_run_path
+
+TERMINAL = {"goal_reached": "success", "detached": "detached", "singularity": "singular",
+            "joint_limit": "joint_limit", "timeout": "timeout", "error": "error"}
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "dual_arm_lrst"
+    res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
+                          "--scenario", "dual_arm_lrst", "--out", str(out)],
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert "sim" in res.stdout and "ended (" in res.stdout  # progress on the console
+    return out
+
+
+def read(bag):
+    """Every message of the bag, decoded by rosbags: [(topic, t [s], message)]."""
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        return [(c.topic, t * 1e-9, reader.deserialize(raw, c.msgtype))
+                for c, t, raw in reader.messages()]
+
+
+def test_run_folder_and_summary_recomputed_from_the_bag(run_dir, dual_arm):
+    summary = json.loads((run_dir / "summary.json").read_text())
+    meta = yaml.safe_load((run_dir / "bag" / "metadata.yaml").read_text())[
+        "rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    assert {p.name for p in (run_dir / "report").iterdir()} >= {"reactions.png",
+                                                              "snapshots.png"}
+    msgs = read(run_dir / "bag")
+    topics = {t for t, _, _ in msgs}
+    for name in ("/joint_states", "/odom", "/clock", "/ramp/events", "/diagnostics",
+                 "/joint_trajectory_controller/joint_trajectory", "/robot_description",
+                 "/grippers/fixed/wrench", "/grippers/swing/state", "/grippers/swing/command"):
+        assert name in topics, name
+    custom = meta["custom_data"]
+    assert (summary["scenario"], summary["robot"], summary["method"], summary["alpha"]) == (
+        "dual_arm_lrst", "dual_arm", "ramp", 0.0) == (
+        custom["scenario"], custom["robot"], custom["method"], float(custom["alpha"]))
+
+    events = [json.loads(m.data) for t, _, m in msgs if t == "/ramp/events"]
+    outcome = next((TERMINAL[e["kind"]] for e in events if e["kind"] in TERMINAL), "timeout")
+    assert summary["outcome"] == outcome == "success"
+    clock = [m.clock.sec + 1e-9 * m.clock.nanosec for t, _, m in msgs if t == "/clock"]
+    assert summary["sim_time_s"] == pytest.approx(max(clock) - min(clock))
+    assert summary["wall_time_s"] == pytest.approx(
+        (int(custom["wall_end_ns"]) - int(custom["wall_start_ns"])) * 1e-9)
+
+    # reactions on grasping grippers: the state in force at each wrench sample's time (one
+    # logged at the same instant counts)
+    states = {}
+    for t, stamp, m in msgs:
+        if t.endswith("/state"):
+            states.setdefault(t.split("/")[2], []).append((stamp, m.data))
+
+    def grasping(limb, when):
+        now = [s for ts, s in states.get(limb, []) if ts <= when]
+        return bool(now) and now[-1] == 1
+    forces, moments, pulls = [], [], []
+    for t, stamp, m in msgs:
+        if t.endswith("/wrench") and grasping(t.split("/")[2], stamp):
+            f = np.array([m.wrench.force.x, m.wrench.force.y, m.wrench.force.z])
+            forces.append(np.linalg.norm(f))
+            moments.append(math.dist((0, 0, 0), (m.wrench.torque.x, m.wrench.torque.y,
+                                                 m.wrench.torque.z)))
+            pulls.append(max(0.0, -f[1]))  # the dual-arm's wall faces +y
+    for key, values in (("grf_N", forces), ("grm_Nm", moments)):
+        assert summary[f"max_{key}"] == pytest.approx(max(values), rel=1e-9)
+        assert summary[f"mean_{key}"] == pytest.approx(np.mean(values), rel=1e-9)
+    assert summary["max_pull_N"] == pytest.approx(max(pulls), rel=1e-9, abs=1e-12)
+    assert summary["max_grf_N"] > 0.01  # the step really pulled on the bolted limb
+
+    odom = [m.pose.pose for t, _, m in msgs if t == "/odom"]
+    assert summary["distance_advanced_m"] == pytest.approx(odom[-1].position.x
+                                                           - odom[0].position.x, abs=1e-12)
+    q0 = odom[0].orientation
+    angles = [math.degrees(2 * math.acos(min(1.0, abs(q0.x * o.orientation.x
+                                                       + q0.y * o.orientation.y
+                                                       + q0.z * o.orientation.z
+                                                       + q0.w * o.orientation.w))))
+              for o in odom]
+    assert summary["max_base_attitude_deg"] == pytest.approx(max(angles), abs=1e-9)
+
+    # manipulability with Pinocchio directly: sqrt(det(J J^T)) of each limb's joint columns
+    model, data = dual_arm.model, dual_arm.model.createData()
+    q = pin.neutral(model)
+    best = math.inf
+    for t, _, m in msgs:
+        if t != "/joint_states":
+            continue
+        for name, value in zip(m.name, m.position):
+            q[model.joints[model.getJointId(name)].idx_q] = value
+        for limb in ("fixed", "swing"):
+            frame = model.getFrameId(f"{limb}_gripper")
+            jac = pin.computeFrameJacobian(model, data, q, frame,
+                                           pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[[0, 1, 5]]
+            cols = [model.joints[model.getJointId(f"{limb}_joint{k}")].idx_v for k in (1, 2, 3)]
+            jm = jac[:, cols]
+            best = min(best, math.sqrt(max(np.linalg.det(jm @ jm.T), 0.0)))
+    assert summary["min_manipulability"] == pytest.approx(best, rel=1e-6)
+
+    assert summary["detachments"] == [
+        {"t": e["t"], "limb": e["limb"], "pull_N": e["pull_N"]} for e in events
+        if e["kind"] == "detached"] == []  # the fixed limb is bolted
+    solves = [e["lrst_solve_ms"] for e in events
+              if e["kind"] == "phase_start" and e.get("lrst_solve_ms") is not None]
+    assert summary["lrst_solve_ms"] == {"median": pytest.approx(float(np.median(solves))),
+                                        "max": pytest.approx(max(solves))}
+
+
+def test_a_second_run_into_the_same_folder_is_refused(run_dir):
+    res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
+                          "--scenario", "dual_arm_lrst", "--out", str(run_dir)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "not empty" in res.stderr
+
+
+def test_an_unknown_scenario_is_refused(tmp_path):
+    res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
+                          "--scenario", "moonwalk", "--out", str(tmp_path / "x")],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "unknown scenario" in res.stderr
