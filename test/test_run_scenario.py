@@ -13,7 +13,7 @@ from rosbags.typesys import Stores, get_typestore
 from test_workspace import ros2_run_path
 
 TERMINAL = {"goal_reached": "success", "detached": "detached", "singularity": "singular",
-            "joint_limit": "joint_limit", "timeout": "timeout", "error": "error"}
+            "joint_limit": "joint_limit", "timeout": "timeout", "error": "error", "hold": "error"}
 
 
 @pytest.fixture(scope="module")
@@ -134,3 +134,66 @@ def test_an_unknown_scenario_is_refused(tmp_path):
                           "--scenario", "moonwalk", "--out", str(tmp_path / "x")],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 2 and "unknown scenario" in res.stderr
+
+
+def test_a_crashing_child_ends_the_run_as_an_error_and_leaves_no_process(tmp_path):
+    """The simulator refuses its parameters and exits at once: the runner records an error
+    event, stops the others, and the summary, from the bag, says so."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("scenario: broken\nrobot: dual_arm\nmethod: bl\nalpha: 0.0\n"
+                   "timeout_s: 5.0\nsim:\n  contact_stiffness: -1.0\n")
+    out = tmp_path / "run"
+    res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
+                          "--scenario", str(bad), "--out", str(out)],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["outcome"] == "error"
+    events = [json.loads(m.data) for t, _, m in read(out / "bag") if t == "/ramp/events"]
+    assert any(e["kind"] == "error" and "sim_bridge exited" in e.get("what", "")
+               for e in events)
+    ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+    assert str(out) not in ps  # the recorder, writing into the run folder, is gone
+
+
+def test_a_planner_can_be_fed_a_replayed_run(run_dir, tmp_path):
+    """The run's measured state (joint_states, odom, gripper states and /clock) replayed into
+    a fresh planner: it plans from it and announces its first phase."""
+    import sys
+    import time
+
+    import rclpy
+    from std_msgs.msg import String
+
+    from ramp_bringup_scripts.processes import ProcessGroup
+    from ramp_msgs_py import qos
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("replay_probe", context=context)
+    seen = []
+    node.create_subscription(String, "ramp/events", lambda m: seen.append(json.loads(m.data)),
+                             qos.EVENTS)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        with ProcessGroup(tmp_path / "logs") as procs:
+            procs.start("planner", [sys.executable, str(ros2_run_path("ramp_planner", "planner")),
+                                    "--ros-args", "-p", "robot:=dual_arm", "-p", "method:=bl",
+                                    "-p", "use_sim_time:=true",
+                                    "-p", "wait_for_subscribers:=0"])  # no simulator here
+            procs.start("replay", [sys.executable,
+                                   str(ros2_run_path("ramp_bringup_scripts", "replay")),
+                                   str(run_dir / "bag"), "--wait", "30", "--topics",
+                                   "/joint_states", "/odom", "/grippers/fixed/state",
+                                   "/grippers/swing/state"])
+            deadline = time.monotonic() + 120
+            while not any(e["kind"] == "phase_start" for e in seen):
+                assert time.monotonic() < deadline, (seen, [p.read_text()[-1500:] for p in
+                                                            (tmp_path / "logs").iterdir()])
+                executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    first = next(e for e in seen if e["kind"] == "phase_start")
+    assert (first["what"], first["limb"]) == ("leg", "swing")

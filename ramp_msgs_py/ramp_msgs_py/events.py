@@ -13,7 +13,8 @@ from .enums import EVENT_KINDS
 
 # Kinds that end a run, and the summary outcome each one means.
 OUTCOMES = {"goal_reached": "success", "detached": "detached", "singularity": "singular",
-            "joint_limit": "joint_limit", "timeout": "timeout", "error": "error"}
+            "joint_limit": "joint_limit", "timeout": "timeout", "error": "error",
+            "hold": "error"}  # the planner stopped stepping for another reason (its "reason")
 
 
 def encode(kind: str, t: float, **fields) -> str:
