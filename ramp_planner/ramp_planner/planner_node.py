@@ -19,16 +19,14 @@ import threading
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
 from ramp_msgs_py.enums import GripperState
+from ramp_msgs_py.lifecycle import run_node
 from ramp_msgs_py.params import float_param, int_param, text_param
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String, UInt8
@@ -364,23 +362,7 @@ class Planner(Node):
 
 def main(args=None) -> int:
     """Init, build (validating the parameters), spin, shut down cleanly."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = Planner()
-        except (ValueError, ParameterException) as exc:
-            print(f"planner: bad parameters: {exc}", file=sys.stderr)
-            return 1
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.stop()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(Planner, "planner", args)
 
 
 if __name__ == "__main__":

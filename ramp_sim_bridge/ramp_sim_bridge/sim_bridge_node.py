@@ -21,11 +21,10 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
+from ramp_msgs_py.lifecycle import run_node
 from ramp_msgs_py.params import float_param, int_param
 from ramp_msgs_py.enums import GripperState
 from ramp_planner.robots import SPECS, load_robot
@@ -290,24 +289,7 @@ class SimBridge(Node):
 
 def main(args=None) -> int:
     """Init, build (validating the parameters), spin, shut down cleanly."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = SimBridge()
-        except (ValueError, ParameterException) as exc:
-            print(f"sim_bridge: bad parameters: {exc}", file=sys.stderr)
-            return 1
-        node.start()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.stop()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SimBridge, "sim_bridge", args)
 
 
 if __name__ == "__main__":

@@ -249,7 +249,7 @@ class Simulator:
         """``_step_general`` for robots without bolted limbs under PD torque control, with the
         module calls inlined: the same operations in the same order, on the same buffers
         (the per-step Python overhead is what limits the real-time factor)."""
-        dyn, c, follower, ctrl = self.dyn, self.contacts, self.follower, self.controller
+        dyn, c, ctrl = self.dyn, self.contacts, self.controller
         model, data, fext = dyn.model, dyn.data, dyn.fext
         ffk, aba, integrate = pin.framesForwardKinematics, pin.aba, pin.integrate
         mul, sub, add, matmul, dot = np.multiply, np.subtract, np.add, np.matmul, np.dot
