@@ -253,3 +253,16 @@ def test_record_refuses_an_existing_bag(tmp_path):
     out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "record")), "--out",
                           str(tmp_path / "bag")], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "not empty" in out.stderr
+
+
+def test_replay_of_a_corrupt_bag_says_so_and_plays_what_is_intact(tmp_path):
+    write_sample_bag(tmp_path / "bag")
+    mcap = next((tmp_path / "bag").glob("*.mcap"))
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
+    intact = sum(1 for _ in read_bag(tmp_path / "bag")[1])
+    out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "replay")),
+                          str(tmp_path / "bag"), "--rate", "100", "--wait", "0"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 3, out.stderr
+    assert "damaged" in out.stderr
+    assert f"replayed {intact} messages" in out.stdout + out.stderr
