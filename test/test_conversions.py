@@ -59,3 +59,31 @@ def test_event_round_trip():
     assert cv.event_from_msg(msg) == {"t": 1.5, "kind": "detached", "limb": "lf", "pull_N": 0.95}
     with pytest.raises(ValueError):
         cv.event(0.0, "error", value=math.nan)
+
+
+def test_base_trajectory_round_trip_and_refuses_nan():
+    rng = np.random.default_rng(5)
+    times = np.array([0.1, 0.2, 0.35])
+    pos, lin, ang = rng.normal(size=(3, 3)), rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+    quat = rng.normal(size=(3, 4))
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    msg = cv.base_trajectory(times, pos, quat, lin, ang)
+    assert msg.joint_names == ["base_link"] and msg.header.frame_id == "world"
+    back = cv.base_trajectory_to_arrays(msg)
+    for a, b in zip(back, (times, pos, quat, lin, ang)):
+        assert np.allclose(a, b, atol=1e-9)
+    pos[1, 2] = np.nan
+    with pytest.raises(cv.NonFiniteError, match="base position"):
+        cv.base_trajectory(times, pos, quat, lin, ang)
+
+
+def test_markers_carry_their_points():
+    from visualization_msgs.msg import Marker
+    path = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.04], [0.2, 0.0, 0.0]])
+    line = cv.line_marker("swing_path", 2, path, (0.0, 0.0, 1.0, 1.0), 3.0)
+    assert line.type == Marker.LINE_STRIP and line.id == 2 and line.ns == "swing_path"
+    assert [(p.x, p.y, p.z) for p in line.points] == [tuple(p) for p in path]
+    arrow = cv.arrow_marker("reaction", 0, [0.1, 0.1, 0.0], [0.0, 0.0, -0.05], (1, 0, 0, 1), 1.0)
+    assert arrow.type == Marker.ARROW and arrow.points[1].z == pytest.approx(-0.05)
+    with pytest.raises(cv.NonFiniteError):
+        cv.points_marker("contacts", 0, [[0.0, np.inf, 0.0]], (0, 1, 0, 1), 0.0)

@@ -16,7 +16,8 @@ from ramp_msgs_py import qos, topics
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt8
 from test_workspace import ros2_run_path
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
 
 from ramp_bringup_scripts.processes import ProcessGroup
 from ramp_msgs_py.naming import robot_joint_names
@@ -36,12 +37,17 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.events, self.trajectories, self.diag = [], [], {}
+        self.base, self.markers = [], []
         n = self.node
         n.create_subscription(String, topics.EVENTS,
                               lambda m: self.events.append(json.loads(m.data)), qos.EVENTS)
         n.create_subscription(JointTrajectory, topics.JOINT_TRAJECTORY,
                               self.trajectories.append, qos.COMMAND)
         n.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.STREAM)
+        n.create_subscription(MultiDOFJointTrajectory, topics.BASE_TRAJECTORY, self.base.append,
+                              qos.COMMAND)
+        n.create_subscription(MarkerArray, topics.MARKERS,
+                              lambda m: self.markers.extend(m.markers), qos.STREAM)
 
     def _on_diag(self, msg):
         for st in msg.status:
@@ -119,6 +125,12 @@ def test_planner_and_sim_bridge_complete_a_crawl_cycle(probe, tmp_path, hubrobo)
     assert len(probe.trajectories) >= 8
     for msg in probe.trajectories:
         accepted_by_jtc(msg, joints, lower, upper)
+    # each joint trajectory comes with the base trajectory over the same times, and paths
+    assert len(probe.base) == len(probe.trajectories)
+    for base, traj in zip(probe.base, probe.trajectories):
+        t_base = cv.base_trajectory_to_arrays(base)[0]
+        assert np.allclose(t_base, [cv.from_time(p.time_from_start) for p in traj.points])
+    assert {m.ns for m in probe.markers} >= {"swing_path", "base_path", "reaction"}
 
 
 def fake_robot(probe, names, positions):

@@ -84,3 +84,20 @@ def test_goal_distance_sets_the_number_of_cycles(hubrobo, dual_arm):
     assert len(Schedule(dual_arm, SingleStep(), "ramp", 0.5).steps) == 1
     with pytest.raises(ValueError, match="goal_distance must be a positive"):
         Schedule(hubrobo, CrawlGait(), "bl", 0.0, goal_distance=-1.0)
+
+
+def test_stitched_base_motion_follows_the_same_samples(hubrobo, crawl_phases):
+    from ramp_planner.schedule import stitch_base
+    current, following = crawl_phases[0], crawl_phases[1]  # a swing, then a base move
+    now = current.t0 + 0.4
+    times, _, _ = stitch(current, following, now)
+    t_base, pos, quat, lin, ang = stitch_base(hubrobo, current, following, now)
+    assert np.allclose(t_base, times)
+    k = len(times) - 1  # the last sample is the base move's end: its nominal pose
+    end = hubrobo.base_placement(following.plan.q[-1])
+    assert np.allclose(pos[k], end.translation) and np.allclose(lin[-1], 0.0)
+    assert np.allclose(np.linalg.norm(quat, axis=1), 1.0)
+    # the base move's planned velocity is the derivative of its planned positions
+    moving = np.flatnonzero(now + times > following.t0 + 0.1)[:-2]
+    fd = (pos[moving + 1] - pos[moving - 1]) / (times[moving + 1] - times[moving - 1])[:, None]
+    assert np.allclose(lin[moving], fd, atol=2e-4)

@@ -10,12 +10,14 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Point, Transform, Twist, WrenchStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
+                                 MultiDOFJointTrajectoryPoint)
+from visualization_msgs.msg import Marker
 
 from . import events
 from .naming import BASE_FRAME, WORLD_FRAME
@@ -146,3 +148,80 @@ def event(t: float, kind: str, **info) -> String:
 
 def event_from_msg(msg: String) -> dict:
     return events.decode(msg.data)
+
+
+def base_trajectory(times, positions, quaternions_xyzw, linear, angular, start: float = 0.0,
+                    frame: str = WORLD_FRAME) -> MultiDOFJointTrajectory:
+    """ramp/base_trajectory: the planned base_link pose and twist (world axes) over time."""
+    msg = MultiDOFJointTrajectory()
+    msg.header.stamp = to_time(start)
+    msg.header.frame_id = frame
+    msg.joint_names = [BASE_FRAME]
+    for k, t in enumerate(times):
+        pt = MultiDOFJointTrajectoryPoint()
+        pt.time_from_start = to_duration(float(t))
+        tf, tw = Transform(), Twist()
+        tf.translation.x, tf.translation.y, tf.translation.z = _finite(positions[k],
+                                                                       "base position")
+        (tf.rotation.x, tf.rotation.y, tf.rotation.z,
+         tf.rotation.w) = _finite(quaternions_xyzw[k], "base orientation")
+        tw.linear.x, tw.linear.y, tw.linear.z = _finite(linear[k], "base linear velocity")
+        tw.angular.x, tw.angular.y, tw.angular.z = _finite(angular[k], "base angular velocity")
+        pt.transforms.append(tf)
+        pt.velocities.append(tw)
+        msg.points.append(pt)
+    return msg
+
+
+def base_trajectory_to_arrays(msg: MultiDOFJointTrajectory):
+    """-> (times, positions (n, 3), quaternions xyzw (n, 4), linear (n, 3), angular (n, 3))."""
+    times = np.array([from_time(p.time_from_start) for p in msg.points])
+    tf = [p.transforms[0] for p in msg.points]
+    tw = [p.velocities[0] for p in msg.points]
+    return (times, np.array([[t.translation.x, t.translation.y, t.translation.z] for t in tf]),
+            np.array([[t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w] for t in tf]),
+            np.array([[v.linear.x, v.linear.y, v.linear.z] for v in tw]),
+            np.array([[v.angular.x, v.angular.y, v.angular.z] for v in tw]))
+
+
+def _marker(ns: str, marker_id: int, kind: int, rgba, t: float, frame: str) -> Marker:
+    m = Marker()
+    m.header.stamp = to_time(t)
+    m.header.frame_id = frame
+    m.ns, m.id, m.type, m.action = ns, int(marker_id), kind, Marker.ADD
+    m.pose.orientation.w = 1.0
+    m.color.r, m.color.g, m.color.b, m.color.a = (float(c) for c in rgba)
+    return m
+
+
+def _points(values, what: str) -> list[Point]:
+    return [Point(x=p[0], y=p[1], z=p[2]) for p in
+            np.asarray(_finite(values, what)).reshape(-1, 3)]
+
+
+def line_marker(ns: str, marker_id: int, points, rgba, t: float, width: float = 0.003,
+                frame: str = WORLD_FRAME) -> Marker:
+    """A LINE_STRIP through ``points`` (n, 3): a planned swing or base path."""
+    m = _marker(ns, marker_id, Marker.LINE_STRIP, rgba, t, frame)
+    m.scale.x = float(width)
+    m.points = _points(points, f"{ns} path")
+    return m
+
+
+def points_marker(ns: str, marker_id: int, points, rgba, t: float, size: float = 0.01,
+                  frame: str = WORLD_FRAME) -> Marker:
+    """A SPHERE_LIST at ``points`` (n, 3): contact points."""
+    m = _marker(ns, marker_id, Marker.SPHERE_LIST, rgba, t, frame)
+    m.scale.x = m.scale.y = m.scale.z = float(size)
+    m.points = _points(points, f"{ns} points")
+    return m
+
+
+def arrow_marker(ns: str, marker_id: int, start, vector, rgba, t: float,
+                 frame: str = WORLD_FRAME) -> Marker:
+    """An ARROW from ``start`` along ``vector`` (a reaction force, scaled by the caller)."""
+    m = _marker(ns, marker_id, Marker.ARROW, rgba, t, frame)
+    m.scale.x, m.scale.y, m.scale.z = 0.004, 0.008, 0.01  # shaft, head diameters; head length
+    s = np.asarray(start, dtype=float)
+    m.points = _points([s, s + np.asarray(vector, dtype=float)], f"{ns} arrow")
+    return m

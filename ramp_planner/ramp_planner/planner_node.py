@@ -19,6 +19,7 @@ import threading
 import time
 
 import numpy as np
+import pinocchio as pin
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -30,17 +31,20 @@ from ramp_msgs_py.lifecycle import run_node
 from ramp_msgs_py.params import float_param, int_param, text_param
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String, UInt8
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
 
 from .gait import CrawlGait, SingleStep
 from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
 from .robots import SPECS, load_robot
-from .schedule import Schedule, joints_at_end, stitch
+from .schedule import Schedule, joints_at_end, stitch, stitch_base
 from .state import configuration
 
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
+# swing paths blue and the base path pink, as in the paper's figures; reactions red
+BLUE, PINK, RED = (0.1, 0.3, 1.0, 1.0), (1.0, 0.4, 0.7, 1.0), (1.0, 0.1, 0.1, 1.0)
 
 PARAMETERS = (
     text_param("robot", "hubrobo", f"robot model: {' | '.join(SPECS)}"),
@@ -107,6 +111,10 @@ class Planner(Node):
         self.pub_grip = {lb: self.create_publisher(Bool, topics.gripper_command(lb), qos.COMMAND)
                          for lb in self.limbs}
         self.pub_events = self.create_publisher(String, topics.EVENTS, qos.EVENTS)
+        self.pub_base = self.create_publisher(MultiDOFJointTrajectory, topics.BASE_TRAJECTORY,
+                                              qos.COMMAND)
+        self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, qos.STREAM)
+        self._fk_data = self.robot.new_data()
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.STREAM)
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, qos.STREAM)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos.STREAM)
@@ -263,11 +271,27 @@ class Planner(Node):
         return phase
 
     def _publish(self) -> None:
-        """The rest of the running phase and the next one, timed from now."""
+        """The rest of the running phase and the next one, timed from now: the joint
+        trajectory, the base trajectory and their paths as markers."""
         now = self.now()
         times, pos, vel = stitch(self.current, self.following, now)
         self.pub_traj.publish(cv.joint_trajectory(self.current.plan.joint_names, times, pos,
                                                   vel))
+        t_base, p_base, quat, lin, ang = stitch_base(self.robot, self.current, self.following,
+                                                     now)
+        self.pub_base.publish(cv.base_trajectory(t_base, p_base, quat, lin, ang))
+        markers = MarkerArray()
+        markers.markers.append(cv.line_marker("base_path", 0, p_base, PINK, now))
+        for i, phase in enumerate(p for p in (self.current, self.following) if p is not None):
+            if phase.kind != "leg":
+                continue
+            lb = self.robot.limbs[phase.limb]
+            path = []
+            for q in phase.plan.q:
+                pin.framesForwardKinematics(self.robot.model, self._fk_data, q)
+                path.append(self._fk_data.oMf[lb.frame_id].translation.copy())
+            markers.markers.append(cv.line_marker("swing_path", i, path, BLUE, now))
+        self.pub_markers.publish(markers)
 
     def _send_commands(self, now: float) -> None:
         while self.commands and self.commands[0][0] <= now:
@@ -348,6 +372,17 @@ class Planner(Node):
         readings = [GripperReading(lb, 0.0, self._forces.get(lb, np.zeros(3)),
                                    self._states.get(lb) == GripperState.GRASPING)
                     for lb in self.limbs]
+        arrows = MarkerArray()
+        for i, lb in enumerate(self.limbs):
+            f = self._forces.get(lb)
+            if f is not None and self._states.get(lb) == GripperState.GRASPING and \
+                    self._q_latest is not None:
+                pin.framesForwardKinematics(self.robot.model, self._fk_data, self._q_latest)
+                at = self._fk_data.oMf[self.robot.limbs[lb].frame_id].translation
+                arrows.markers.append(cv.arrow_marker("reaction", i, at, 0.05 * f, RED,
+                                                      self.now()))
+        if arrows.markers:
+            self.pub_markers.publish(arrows)
         for m in self.monitor.margins(readings):
             g = DiagnosticStatus(name=f"planner: gripper {m.limb}", hardware_id=self.robot.name,
                                  level=(DiagnosticStatus.WARN

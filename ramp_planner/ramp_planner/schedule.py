@@ -136,25 +136,46 @@ def joints_at_end(robot: Robot, phase: Phase, q_measured: np.ndarray) -> np.ndar
     return q
 
 
+def _remaining(current: Phase | None, following: Phase | None, now: float):
+    """(absolute time, phase, row) of every plan sample after ``now``: the running phase's,
+    then the next one's; a sample that does not come after the previous one is dropped."""
+    out = []
+    for phase in (current, following):
+        if phase is None:
+            continue
+        t_abs = phase.t0 + phase.plan.t - phase.plan.t[0]
+        for k in np.flatnonzero(t_abs > now + 1e-9):
+            if out and t_abs[k] <= out[-1][0] + 1e-9:
+                continue
+            out.append((float(t_abs[k]), phase, int(k)))
+    if not out:
+        raise ValueError(f"nothing left to execute after t = {now}")
+    return out
+
+
 def stitch(current: Phase | None, following: Phase | None, now: float
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(times from ``now``, positions, velocities) in plan.joint_names order: the points of
     ``current`` after ``now``, then those of ``following``. Times strictly increase (a point
     that does not come after the previous one is dropped); the last velocity is zero."""
-    times, pos, vel = [], [], []
-    for phase in (current, following):
-        if phase is None:
-            continue
-        t_abs = phase.t0 + phase.plan.t - phase.plan.t[0]
-        keep = t_abs > now + 1e-9
-        for t, p, v in zip(t_abs[keep], phase.plan.joint_positions[keep],
-                           phase.plan.joint_velocities[keep]):
-            if times and t <= times[-1] + 1e-9:
-                continue
-            times.append(t)
-            pos.append(p)
-            vel.append(v)
-    if not times:
-        raise ValueError(f"nothing left to execute after t = {now}")
-    vel[-1] = np.zeros_like(vel[-1])
-    return np.array(times) - now, np.array(pos), np.array(vel)
+    rows = _remaining(current, following, now)
+    times = np.array([t for t, _, _ in rows]) - now
+    pos = np.array([ph.plan.joint_positions[k] for _, ph, k in rows])
+    vel = np.array([ph.plan.joint_velocities[k] for _, ph, k in rows])
+    vel[-1] = 0.0
+    return times, pos, vel
+
+
+def stitch_base(robot: Robot, current: Phase | None, following: Phase | None, now: float):
+    """The planned base motion over the same samples as ``stitch``: (times from now, world
+    positions (n, 3), orientations as quaternions x, y, z, w (n, 4), linear and angular world
+    velocities (n, 3) each); the last velocity is zero."""
+    rows = _remaining(current, following, now)
+    times = np.array([t for t, _, _ in rows]) - now
+    poses = [robot.base_placement(ph.plan.q[k]) for _, ph, k in rows]
+    pos = np.array([m.translation for m in poses])
+    quat = np.array([pin.Quaternion(m.rotation).coeffs() for m in poses])
+    twist = np.zeros((len(rows), 6))
+    twist[:, robot.rows] = np.array([ph.plan.xdot_b[k] for _, ph, k in rows])
+    twist[-1] = 0.0
+    return times, pos, quat, twist[:, :3], twist[:, 3:]
