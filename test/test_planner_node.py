@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
 from ramp_msgs_py import conversions as cv
@@ -190,3 +190,44 @@ def test_a_bad_parameter_file_stops_the_planner(tmp_path):
                          capture_output=True, text=True, timeout=120)
     assert out.returncode != 0 and ("params" in (out.stderr + out.stdout).lower()
                                     or "yaml" in (out.stderr + out.stdout).lower())
+
+
+def test_a_flagged_plan_stops_stepping_with_its_event(probe, tmp_path):
+    """Full distribution on HubRobo drives the swing leg into a joint limit within the first
+    swing (plan.py flags it): the planner publishes nothing of it, holds, and says why."""
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("sim_bridge", run(SIM, "robot:=hubrobo", "real_time_factor:=1.0"))
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=ramp", "alpha:=1.0",
+                                   "use_sim_time:=true"))
+        probe.wait_for(lambda: any(e["kind"] in TERMINAL for e in probe.events),
+                       "the planner's verdict", procs=procs)
+        probe.wait_for(lambda: probe.diag.get("planner") is not None
+                       and probe.diag["planner"].level == DiagnosticStatus.ERROR,
+                       "an ERROR diagnostic", timeout=60, procs=procs)
+    kinds = [e["kind"] for e in probe.events]
+    assert "joint_limit" in kinds and "phase_start" not in kinds
+    # the only trajectory is the hold: one point, at the measured joints, zero velocity
+    assert len(probe.trajectories) == 1 and len(probe.trajectories[0].points) == 1
+    assert np.allclose(probe.trajectories[0].points[0].velocities, 0.0)
+
+
+def test_an_empty_or_nan_wrench_is_survived(probe, tmp_path, hubrobo):
+    from geometry_msgs.msg import WrenchStamped
+    q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "wait_for_subscribers:=0"))
+        publish = fake_robot(probe, list(hubrobo.joint_names), q)
+        wrench = probe.node.create_publisher(WrenchStamped, topics.gripper_wrench("lf"),
+                                             qos.STREAM)
+        bad = WrenchStamped()
+        bad.wrench.force.z = float("nan")
+
+        def planned():
+            publish()
+            wrench.publish(WrenchStamped())
+            wrench.publish(bad)
+            return any(e["kind"] == "phase_start" for e in probe.events)
+        probe.wait_for(planned, "a first phase despite the wrenches", timeout=120, procs=procs)
+        assert procs.exited() == {}
+    for msg in probe.trajectories:
+        assert all(np.all(np.isfinite(p.positions)) for p in msg.points)

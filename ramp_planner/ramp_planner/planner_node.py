@@ -317,11 +317,10 @@ class Planner(Node):
         return False
 
     def _stretch(self, now: float) -> None:
-        """Slow the rest of the running phase by ``slowdown`` and push the next one back."""
+        """Slow the rest of the running phase by ``slowdown``; plan the next one again."""
         cur = self.current
         t1_before = cur.t1
         rest = t1_before - now
-        extra = rest * (self.slowdown - 1.0)
         plan = cur.plan
         t = plan.t - plan.t[0]
         cut = now - cur.t0
@@ -329,13 +328,14 @@ class Planner(Node):
         scale = np.where(t > cut, 1.0 / self.slowdown, 1.0)
         plan.t = plan.t[0] + stretched
         plan.v = plan.v * scale[:, None]
-        for i, (tc, limb, what) in enumerate(self.commands):
-            if now < tc <= t1_before + 1e-9:  # inside the running phase: stretched with it
-                self.commands[i] = (now + (tc - now) * self.slowdown, limb, what)
-            elif tc > t1_before + 1e-9:  # later phases: pushed back
-                self.commands[i] = (tc + extra, limb, what)
+        # commands of the running phase stretch with it; the next phase is planned again,
+        # from the state the slower motion leaves (its commands go with it)
+        self.commands = [(now + (tc - now) * self.slowdown if now < tc <= t1_before + 1e-9
+                          else tc, limb, what) for tc, limb, what in self.commands
+                         if tc <= t1_before + 1e-9]
         if self.following is not None:
-            self.following = self.following.shifted(self.following.t0 + extra)
+            self.schedule.next_index = self.following.index
+            self.following = None
         self._event("slowdown", phase=cur.index, factor=self.slowdown,
                     rest_s=round(rest, 6))
         self._publish()
