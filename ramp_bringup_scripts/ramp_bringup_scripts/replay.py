@@ -43,8 +43,11 @@ class Replayer(Node):
         for name, info in contents.topics.items():
             if name == CLOCK or (wanted is not None and name not in wanted):
                 continue
-            qos = qos_from_dict(info.offered_qos_profiles[0]) if info.offered_qos_profiles \
-                else STREAM
+            qos = qos_from_dict(info.offered_qos_profiles[0] if info.offered_qos_profiles
+                                else {})  # a new profile each: it is changed below
+            # a deep history: a reliable subscriber that matches a moment after the replay
+            # has started still gets every message (DDS resends what the history holds)
+            qos.depth = max(qos.depth, 1000)
             self.publishers_[name] = self.create_publisher(message_class(info.type), name, qos)
         self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM)
         self.published = 0
