@@ -87,3 +87,16 @@ def test_markers_carry_their_points():
     assert arrow.type == Marker.ARROW and arrow.points[1].z == pytest.approx(-0.05)
     with pytest.raises(cv.NonFiniteError):
         cv.points_marker("contacts", 0, [[0.0, np.inf, 0.0]], (0, 1, 0, 1), 0.0)
+
+
+def test_diagnostics_round_trip():
+    st = cv.diagnostic_status("planner: gripper lf", "warn", "tension 75% of the holding force",
+                              {"tension_N": "0.675", "margin_N": "0.225"}, "hubrobo")
+    msg = cv.diagnostic_array(2.5, [st])
+    assert cv.from_time(msg.header.stamp) == 2.5
+    assert cv.diagnostic_to_dict(msg.status[0]) == {
+        "name": "planner: gripper lf", "level": "warn",
+        "message": "tension 75% of the holding force",
+        "values": {"tension_N": "0.675", "margin_N": "0.225"}}
+    with pytest.raises(ValueError, match="diagnostic level"):
+        cv.diagnostic_status("x", "panic", "", {})

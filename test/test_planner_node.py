@@ -231,3 +231,27 @@ def test_an_empty_or_nan_wrench_is_survived(probe, tmp_path, hubrobo):
         assert procs.exited() == {}
     for msg in probe.trajectories:
         assert all(np.all(np.isfinite(p.positions)) for p in msg.points)
+
+
+def test_stale_joint_states_make_it_hold_with_an_error(probe, tmp_path, hubrobo):
+    q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "stale_timeout:=0.5",
+                                   "wait_for_subscribers:=0"))
+        publish = fake_robot(probe, list(hubrobo.joint_names), q)
+
+        def planned():  # a live robot first: the planner plans, with its planning time
+            publish()
+            st = probe.diag.get("planner")
+            return any(e["kind"] == "phase_start" for e in probe.events) and st is not None \
+                and dict((kv.key, kv.value) for kv in st.values).get("last_plan_ms")
+        probe.wait_for(planned, "a first phase and its planning time", timeout=120,
+                       procs=procs)
+        start = next(e for e in probe.events if e["kind"] == "phase_start")
+        assert start["plan_ms"] > 0
+        # then the joint states stop coming
+        probe.wait_for(lambda: any(e["kind"] == "hold" for e in probe.events)
+                       and probe.diag["planner"].level == DiagnosticStatus.ERROR,
+                       "the hold on stale input", timeout=60, procs=procs)
+    hold = next(e for e in probe.events if e["kind"] == "hold")
+    assert "older than 0.5 s" in hold["reason"]

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Transform, Twist, WrenchStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
@@ -225,3 +226,31 @@ def arrow_marker(ns: str, marker_id: int, start, vector, rgba, t: float,
     s = np.asarray(start, dtype=float)
     m.points = _points([s, s + np.asarray(vector, dtype=float)], f"{ns} arrow")
     return m
+
+
+def diagnostic_status(name: str, level: str, message: str, values: dict,
+                      hardware_id: str = "") -> DiagnosticStatus:
+    """A DiagnosticStatus; ``level`` is "ok" | "warn" | "error" | "stale"."""
+    levels = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN,
+              "error": DiagnosticStatus.ERROR, "stale": DiagnosticStatus.STALE}
+    if level not in levels:
+        raise ValueError(f"diagnostic level must be one of {', '.join(levels)}, not {level!r}")
+    st = DiagnosticStatus(name=name, level=levels[level], message=message,
+                          hardware_id=hardware_id)
+    st.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
+    return st
+
+
+def diagnostic_array(t: float, statuses) -> DiagnosticArray:
+    msg = DiagnosticArray()
+    msg.header.stamp = to_time(t)
+    msg.status = list(statuses)
+    return msg
+
+
+def diagnostic_to_dict(status: DiagnosticStatus) -> dict:
+    """-> {"name", "level" ("ok" | ...), "message", "values": {key: value}}."""
+    names = {DiagnosticStatus.OK: "ok", DiagnosticStatus.WARN: "warn",
+             DiagnosticStatus.ERROR: "error", DiagnosticStatus.STALE: "stale"}
+    return {"name": status.name, "level": names.get(status.level, "unknown"),
+            "message": status.message, "values": {kv.key: kv.value for kv in status.values}}

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 import pinocchio as pin
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -357,18 +357,12 @@ class Planner(Node):
         self.pub_events.publish(cv.event(self.now(), kind, **info))
 
     def _publish_diagnostics(self) -> None:
-        msg = DiagnosticArray()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        level = {"holding": DiagnosticStatus.ERROR, "waiting": DiagnosticStatus.WARN}.get(
-            self.mode, DiagnosticStatus.OK)
-        st = DiagnosticStatus(name="planner", hardware_id=self.robot.name, level=level,
-                              message=self.problem or self.mode)
-        st.values = [KeyValue(key="mode", value=self.mode),
-                     KeyValue(key="phase", value=str(getattr(self.current, "index", -1))),
-                     KeyValue(key="last_plan_ms",
-                              value=f"{self.plan_times_ms[-1]:.1f}" if self.plan_times_ms
-                              else "")]
-        msg.status.append(st)
+        level = {"holding": "error", "waiting": "warn"}.get(self.mode, "ok")
+        statuses = [cv.diagnostic_status(
+            "planner", level, self.problem or self.mode,
+            {"mode": self.mode, "phase": getattr(self.current, "index", -1),
+             "last_plan_ms": f"{self.plan_times_ms[-1]:.1f}" if self.plan_times_ms else ""},
+            self.robot.name)]
         readings = [GripperReading(lb, 0.0, self._forces.get(lb, np.zeros(3)),
                                    self._states.get(lb) == GripperState.GRASPING)
                     for lb in self.limbs]
@@ -384,15 +378,13 @@ class Planner(Node):
         if arrows.markers:
             self.pub_markers.publish(arrows)
         for m in self.monitor.margins(readings):
-            g = DiagnosticStatus(name=f"planner: gripper {m.limb}", hardware_id=self.robot.name,
-                                 level=(DiagnosticStatus.WARN
-                                        if m.fraction > self.monitor.safety_fraction
-                                        else DiagnosticStatus.OK),
-                                 message=f"tension {m.fraction:.0%} of the holding force")
-            g.values = [KeyValue(key="tension_N", value=f"{m.tension_N:.4f}"),
-                        KeyValue(key="margin_N", value=f"{m.margin_N:.4f}")]
-            msg.status.append(g)
-        self.pub_diag.publish(msg)
+            statuses.append(cv.diagnostic_status(
+                f"planner: gripper {m.limb}",
+                "warn" if m.fraction > self.monitor.safety_fraction else "ok",
+                f"tension {m.fraction:.0%} of the holding force",
+                {"tension_N": f"{m.tension_N:.4f}", "margin_N": f"{m.margin_N:.4f}"},
+                self.robot.name))
+        self.pub_diag.publish(cv.diagnostic_array(self.now(), statuses))
 
 
 def main(args=None) -> int:
