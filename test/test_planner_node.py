@@ -111,7 +111,8 @@ def test_planner_and_sim_bridge_complete_a_crawl_cycle(probe, tmp_path, hubrobo)
     logs = {p.name: p.read_text()[-2000:] for p in (tmp_path / "logs").iterdir()}
     assert "goal_reached" in kinds, (probe.events, logs)
     assert "detached" not in kinds and "grasp_failed" not in kinds, (probe.events, logs)
-    starts = [e for e in probe.events if e["kind"] == "phase_start"]
+    # one phase_start a phase (a phase planned again after a slowdown is announced again)
+    starts = list({e["phase"]: e for e in probe.events if e["kind"] == "phase_start"}.values())
     assert [(e["what"], e["limb"]) for e in starts] == [
         (k, limb if k == "leg" else None) for limb in ("lh", "rh", "lf", "rf")
         for k in ("leg", "base")]
@@ -255,3 +256,45 @@ def test_stale_joint_states_make_it_hold_with_an_error(probe, tmp_path, hubrobo)
                        "the hold on stale input", timeout=60, procs=procs)
     hold = next(e for e in probe.events if e["kind"] == "hold")
     assert "older than 0.5 s" in hold["reason"]
+
+
+def test_a_tension_past_the_safety_fraction_slows_the_swing(probe, tmp_path):
+    """Parameters from a YAML file (as `--params-file` passes them): a safety fraction so
+    low that the first swing's reaction passes it. The planner slows the rest of the swing,
+    plans again, and still completes the step."""
+    params = tmp_path / "planner.yaml"
+    params.write_text("planner:\n  ros__parameters:\n    robot: dual_arm\n    method: ramp\n"
+                      "    alpha: 0.0\n    swing_period: 2.0\n    safety_fraction: 0.05\n"
+                      "    slowdown: 1.5\n    use_sim_time: true\n")
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("sim_bridge", run(SIM, "robot:=dual_arm", "real_time_factor:=1.0"))
+        procs.start("planner", [sys.executable, str(PLANNER), "--ros-args", "--params-file",
+                                str(params)])
+        probe.wait_for(lambda: any(e["kind"] in TERMINAL for e in probe.events),
+                       "the end of the step", procs=procs)
+    kinds = [e["kind"] for e in probe.events]
+    assert "slowdown" in kinds and "goal_reached" in kinds, probe.events
+    start = next(e for e in probe.events if e["kind"] == "phase_start")
+    slow = next(e for e in probe.events if e["kind"] == "slowdown")
+    goal = next(e for e in probe.events if e["kind"] == "goal_reached")
+    # the rest of the swing took `slowdown` times as long: the step ends that much later
+    assert start["t0"] < slow["t"] < start["t0"] + 2.0
+    stretched_end = slow["t"] + 1.5 * slow["rest_s"]
+    assert stretched_end - 0.05 <= goal["t"] <= stretched_end + 0.5  # (the loop's latency)
+    assert goal["t"] - start["t0"] > 2.0 + 0.4 * slow["rest_s"]
+
+
+def test_a_detached_support_stops_the_stepping(probe, tmp_path):
+    """A holding force far below the swing's reaction: a support gripper comes off in the
+    first swing, and the planner holds and says why."""
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("sim_bridge", run(SIM, "robot:=hubrobo", "real_time_factor:=1.0",
+                                      "holding_force:=0.02"))
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=bl",
+                                   "use_sim_time:=true", "holding_force:=0.02"))
+        probe.wait_for(lambda: any(e["kind"] == "hold" for e in probe.events),
+                       "the planner's hold", procs=procs)
+    kinds = [e["kind"] for e in probe.events]
+    assert kinds.index("detached") < kinds.index("hold")
+    hold = next(e for e in probe.events if e["kind"] == "hold")
+    assert "detached" in hold["reason"]
