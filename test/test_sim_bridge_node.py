@@ -2,7 +2,6 @@
 a test node publishes a trajectory and sees joint_states follow it and wrenches come out;
 bad trajectories give error events while the robot holds; bad parameters stop it at start."""
 import math
-import signal
 import subprocess
 import sys
 import time
@@ -17,6 +16,7 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from ramp_bringup_scripts.processes import ProcessGroup
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
 from rosgraph_msgs.msg import Clock
@@ -93,13 +93,14 @@ class Probe:
 
 @pytest.fixture(scope="module")
 def bridge(tmp_path_factory):
-    log = tmp_path_factory.mktemp("sim_bridge") / "log.txt"
-    log_file = log.open("w")  # a file, not a pipe: the node never blocks on its output
-    # the launcher under this interpreter: what its shebang resolves to in a sourced shell
-    proc = subprocess.Popen([sys.executable, str(EXE), "--ros-args", "-p", "robot:=hubrobo",
-                             "-p", "real_time_factor:=0.0", "-p", "publish_rate:=50.0"],
-                            stdout=log_file, stderr=subprocess.STDOUT)
-    proc.log = log
+    group = ProcessGroup(tmp_path_factory.mktemp("sim_bridge"))
+    # the launcher under this interpreter: what its shebang resolves to in a sourced shell;
+    # its output goes to a file (not a pipe: the node never blocks on it)
+    child = group.start("sim_bridge", [sys.executable, str(EXE), "--ros-args",
+                                       "-p", "robot:=hubrobo", "-p", "real_time_factor:=0.0",
+                                       "-p", "publish_rate:=50.0"])
+    proc = child.process
+    proc.log = child.log_path
     context, probe = rclpy.Context(), None
     try:  # whatever fails from here on, the node process is stopped below
         rclpy.init(context=context)
@@ -109,14 +110,8 @@ def bridge(tmp_path_factory):
         if probe is not None:
             probe.node.destroy_node()
         rclpy.try_shutdown(context=context)
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        log_file.close()
-        assert proc.returncode == 0, log.read_text()[-3000:]
+        code = group.stop(grace=20.0)["sim_bridge"]
+        assert code == 0, child.log_path.read_text()[-3000:]
 
 
 def test_latched_description_and_gripper_states(bridge):
@@ -170,7 +165,7 @@ def test_joint_states_follow_a_trajectory_and_bad_ones_are_rejected(bridge):
     for msg in bad:
         bridge.pub_traj.publish(msg)
     errors = lambda: [e for e in bridge.events if e["kind"] == "error"]  # noqa: E731
-    bridge.wait_for(lambda: len(errors()) == 3, f"three error events", timeout=10)
+    bridge.wait_for(lambda: len(errors()) == 3, "three error events", timeout=10)
     reasons = " | ".join(e["reason"] for e in errors())
     assert "unknown joints: spider_joint" in reasons
     assert "strictly increasing" in reasons and "not finite" in reasons

@@ -5,12 +5,13 @@ the /clock it publishes, as fast as it can run: real_time_factor 0)."""
 from __future__ import annotations
 
 import os
-import signal
-import subprocess
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from ..processes import ProcessGroup
 
 SIM_SECONDS = 0.25  # core, per repetition
 REPEATS = 40  # the best repetition counts (timeit's rule: other load only slows it)
@@ -68,9 +69,10 @@ def node() -> float:
     env = dict(os.environ, ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID",
                                                          str(1 + os.getpid() % 100)))
     os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
-    proc = subprocess.Popen([str(exe), "--ros-args", "-p", "robot:=hubrobo",
-                             "-p", "real_time_factor:=0.0", "-p", "physics_rate:=1000"],
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    group = ProcessGroup(tempfile.mkdtemp(prefix="ramp_bench_"))
+    group.start("sim_bridge", [str(exe), "--ros-args", "-p", "robot:=hubrobo",
+                               "-p", "real_time_factor:=0.0", "-p", "physics_rate:=1000"],
+                env=env)
     context = rclpy.Context()
     rclpy.init(context=context)
     probe = Node("bench_probe", context=context)
@@ -98,6 +100,8 @@ def node() -> float:
         end = time.monotonic() + NODE_WALL_SECONDS
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
+        if len(clocks) < 2:
+            raise RuntimeError("sim_bridge published no clock while measured")
         (w0, s0), (w1, s1) = clocks[0], clocks[-1]
         rtf = (s1 - s0) / (w1 - w0)
         print(f"node: {s1 - s0:.2f} sim s in {w1 - w0:.2f} wall s, RTF {rtf:.1f}; received "
@@ -107,11 +111,7 @@ def node() -> float:
         executor.shutdown()
         probe.destroy_node()
         rclpy.shutdown(context=context)
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        group.stop(grace=20.0)
 
 
 def run() -> dict[str, float]:
