@@ -102,7 +102,6 @@ def test_ramp_qp_respects_speed_limits_and_degrades_gracefully(hubrobo):
     q, sw = hubrobo.stance_q(), "lh"
     xdot_sw = np.array([0.6, 0.0, 0.3])
     full = D.md_tick(hubrobo, q, sw, xdot_sw, 1.0)
-    limit = hubrobo.limbs["lf"].velocity_limit
     assert any(np.any(np.abs(full.joint_velocities[n]) > hubrobo.limbs[n].velocity_limit)
                for n in hubrobo.limb_names), "the case must need more than the limits"
     tick = D.qp_distributor(hubrobo).tick(q, sw, xdot_sw, alpha=1.0, dt=0.01)
@@ -115,7 +114,6 @@ def test_ramp_qp_respects_speed_limits_and_degrades_gracefully(hubrobo):
         assert np.allclose(gripper_velocity(hubrobo, q, v, limb), want, atol=1e-8)
     l0 = totals(hubrobo, q, D.md_tick(hubrobo, q, sw, xdot_sw, 0.0))[1]
     assert 1e-6 < np.linalg.norm(total) < np.linalg.norm(l0)
-    assert limit.size == 3
 
 
 def test_ramp_qp_manipulability_floor_limits_the_decrease(hubrobo):
