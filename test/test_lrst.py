@@ -98,3 +98,53 @@ def test_failed_solve_falls_back_to_the_baseline(hubrobo, case, monkeypatch):
         result = lrst.lrst_swing(hubrobo, q, "lh", goal, HEIGHT, PERIOD, start=start)
     assert not result.success and isinstance(result.swing, ViaPointSwing)
     assert "Infeasible" in result.status and np.isfinite(result.cost)
+
+
+def test_relaxed_solve_is_the_optimum_of_the_full_problem(hubrobo, case):
+    """The relaxed problem (no joint-limit rows) answered; the full problem, solved here
+    directly from the same start, reaches the same optimum."""
+    q, start, goal, result = case
+    problem = lrst.lrst_problem(hubrobo, "lh", lrst.n_samples(PERIOD))
+    problem.solve(start, goal, HEIGHT, PERIOD, q, lrst.LrstWeights())
+    assert len(problem.last_stats) == 1  # the limits held at every sample
+    p = problem.params(start, goal, HEIGHT, PERIOD, q, lrst.LrstWeights())
+    a3, a4 = result.swing.points[3], result.swing.points[4]
+    x0 = np.concatenate([a3, a4, [0.5], np.zeros(4)])
+    ldot, _, _, z = (np.array(v) for v in problem.profile(x0, p))
+    x0[6:] = [np.argmax(z) / problem.n, np.sqrt((ldot[:3] ** 2).sum(0).max()) + 1e-6,
+              np.sqrt((ldot[3:] ** 2).sum(0).max()) + 1e-6, 1e-3, 1e-3]
+    sol = problem.solver(x0=x0, p=p, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg,
+                         ubg=problem.ubg)
+    assert problem.solver.stats()["success"]
+    full = np.array(sol["x"]).reshape(-1)
+    curve = lrst.BezierSwing(lrst.bezier.lrst_control_points(start, goal, full[:3], full[3:6]),
+                             PERIOD)
+    cost_full = lrst.score_swing(hubrobo, q, "lh", curve, HEIGHT)["cost"]
+    assert abs(result.cost - cost_full) < 1e-6 * max(1.0, cost_full)
+
+
+def test_a_limit_broken_by_the_relaxed_optimum_is_enforced_by_the_full_solve(hubrobo, case):
+    """Tighten one joint of lh between the baseline's range and the unconstrained LRST's:
+    the relaxed optimum breaks it, so the full problem is solved and keeps it everywhere."""
+    from dataclasses import replace
+    from ramp_planner.robots import load_robot
+    q, start, goal, free = case
+    phi_free = lrst.score_swing(hubrobo, q, "lh", free.swing, HEIGHT)["phi"]
+    phi_base = lrst.score_swing(hubrobo, q, "lh", baseline_swing(
+        start, goal, HEIGHT, PERIOD, hubrobo.surface_normal), HEIGHT)["phi"]
+    robot = load_robot("hubrobo")  # a private copy (own LRST cache): its limits change
+    # The joint whose upper excursion the LRST widens most over the baseline's.
+    j = int(np.argmax(phi_free.max(0) - phi_base.max(0)))
+    assert phi_free[:, j].max() > phi_base[:, j].max() + 1e-3
+    upper = robot.limbs["lh"].upper.copy()
+    upper[j] = 0.5 * (phi_free[:, j].max() + phi_base[:, j].max())
+    robot.limbs["lh"] = replace(robot.limbs["lh"], upper=upper)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a fallback would fail the test
+        result = lrst.lrst_swing(robot, q, "lh", goal, HEIGHT, PERIOD, start=start)
+    problem = lrst.lrst_problem(robot, "lh", lrst.n_samples(PERIOD))
+    assert len(problem.last_stats) == 2  # relaxed, rejected, then the full problem
+    score = lrst.score_swing(robot, q, "lh", result.swing, HEIGHT)
+    assert result.success and score["limit_margin"] >= 0
+    assert score["phi"][:, j].max() <= upper[j]
+    assert score["phi"][:, j].max() > upper[j] - 1e-3  # the limit is what stopped it

@@ -103,7 +103,15 @@ def _split_rows(robot: Robot) -> tuple[list[int], list[int]]:
 
 
 class LrstProblem:
-    """The cached IPOPT problem of one (robot, limb, N)."""
+    """The cached IPOPT problems of one (robot, limb, N): the full one, and a relaxed one
+    without the joint-limit, reach and floor rows (5 (N+1) of its 8 (N+1) + 4 rows).
+
+    solve() runs the relaxed problem first and checks the omitted rows at every sample with
+    the full problem's own bounds: a local optimum of the relaxation that satisfies them is
+    feasible for the full problem, hence a local optimum of it too (the omitted rows are
+    inactive, their multipliers zero). Only if a sample violates them is the full problem
+    solved. IPOPT's work per iteration grows with the rows, and the limits are inactive on
+    most swings (the gait's first swing keeps 17 degrees of margin)."""
 
     def __init__(self, robot: Robot, limb: str, n: int, q_ref: np.ndarray | None = None):
         self.robot, self.limb, self.n = robot, limb, n
@@ -141,22 +149,24 @@ class LrstProblem:
         z_floor = ca.fmin(0, ca.dot(goal - start, normal))
         g_lin = ca.sum1(ldot[lin, :] ** 2) - eps[0] ** 2
         g_ang = ca.sum1(ldot[ang, :] ** 2) - eps[1] ** 2
-        g = [g_lin.T, g_ang.T, (z - z_star).T,
-             ca.vertcat(h - z_star - eps[2], z_star - h - eps[2],
-                        h - z_mean - eps[3], z_mean - h - eps[3]),
-             ca.reshape(phi, -1, 1), c.T,
-             (z - z_floor).T]
-        inf = np.inf
-        lo_phi = np.tile(lb.lower + _LIMIT_MARGIN, n + 1)
-        hi_phi = np.tile(lb.upper - _LIMIT_MARGIN, n + 1)
+        g_cost = ca.vertcat(g_lin.T, g_ang.T, (z - z_star).T,
+                            ca.vertcat(h - z_star - eps[2], z_star - h - eps[2],
+                                       h - z_mean - eps[3], z_mean - h - eps[3]))
         # Last block: z_k >= min(0, z_goal), the gripper never dips below its lifted start or
         # its goal, towards the surface: without it a swing may trade the height terms for a
         # lower reaction. (Per sample: IPOPT converges in fewer iterations than with the
         # convex-hull bound on a3, a4 alone.)
-        self.lbg = np.concatenate([np.full(3 * (n + 1) + 4, -inf), lo_phi,
-                                   np.full(n + 1, -1 + _REACH_MARGIN), np.zeros(n + 1)])
-        self.ubg = np.concatenate([np.zeros(3 * (n + 1) + 4), hi_phi,
-                                   np.full(n + 1, 1 - _REACH_MARGIN), np.full(n + 1, inf)])
+        g_limits = ca.vertcat(ca.reshape(phi, -1, 1), c.T, (z - z_floor).T)
+        inf = np.inf
+        lo_cost = np.full(3 * (n + 1) + 4, -inf)
+        hi_cost = np.zeros(3 * (n + 1) + 4)
+        self.lo_limits = np.concatenate([np.tile(lb.lower + _LIMIT_MARGIN, n + 1),
+                                         np.full(n + 1, -1 + _REACH_MARGIN), np.zeros(n + 1)])
+        self.hi_limits = np.concatenate([np.tile(lb.upper - _LIMIT_MARGIN, n + 1),
+                                         np.full(n + 1, 1 - _REACH_MARGIN), np.full(n + 1, inf)])
+        self.lbg = np.concatenate([lo_cost, self.lo_limits])
+        self.ubg = np.concatenate([hi_cost, self.hi_limits])
+        self.lbg_relaxed, self.ubg_relaxed = lo_cost, hi_cost
         x = ca.vertcat(a3, a4, s_star, eps)
         p = ca.vertcat(start, goal, h, period, ca.reshape(rot, -1, 1), pos, rest, w)
         f = ca.dot(w, eps)
@@ -169,17 +179,29 @@ class LrstProblem:
                 # iterations it saves; the gradients and Jacobians stay exact.
                 "ipopt.hessian_approximation": "limited-memory",
                 "expand": not self.compiled, "error_on_fail": False}
-        self.solver = ca.nlpsol("lrst", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)},
+        self.solver = ca.nlpsol("lrst", "ipopt",
+                                {"x": x, "p": p, "f": f, "g": ca.vertcat(g_cost, g_limits)},
                                 opts)
+        self.relaxed = ca.nlpsol("lrst_relaxed", "ipopt",
+                                 {"x": x, "p": p, "f": f, "g": g_cost}, opts)
+        self.limits = ca.Function("limits", [x, p], [g_limits])
         self.profile = ca.Function("profile", [x, p], [ldot, phi, c, z])
+        self.last_stats: list[dict] = []  # IPOPT's stats of each solve of the last call
 
     def params(self, start, goal, height, period, q, weights: LrstWeights) -> np.ndarray:
         rot, pos = base_pose(self.robot, q)
         return np.concatenate([start, goal, [height, period], rot.reshape(-1, order="F"), pos,
                                rest_mass_moment(self.robot, q, self.limb), weights.vector()])
 
+    def limits_hold(self, x: np.ndarray, p: np.ndarray) -> bool:
+        """Every omitted row (joint limits, reach, floor) inside the full problem's bounds."""
+        g = np.array(self.limits(x, p)).reshape(-1)
+        return bool(np.all(np.isfinite(g)) and np.all(g >= self.lo_limits)
+                    and np.all(g <= self.hi_limits))
+
     def solve(self, start, goal, height, period, q, weights: LrstWeights):
-        """(a3, a4, IPOPT stats, wall time) from the lab's initial guess."""
+        """(a3, a4, IPOPT stats, wall time) from the lab's initial guess: the relaxed
+        problem, and the full one only if the relaxed optimum breaks an omitted row."""
         p = self.params(start, goal, height, period, q, weights)
         a3, a4 = bezier.lrst_initial_guess(start, goal, height, self.normal)
         x0 = np.concatenate([a3, a4, [0.5], np.zeros(4)])
@@ -195,10 +217,20 @@ class LrstProblem:
             # free in a3, a4 only adds a badly scaled valley (radians vs metres).
             lbx[[2, 5]] = ubx[[2, 5]] = x0[[2, 5]]
         tic = time.perf_counter()
-        sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
-        elapsed = time.perf_counter() - tic
+        sol = self.relaxed(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.lbg_relaxed,
+                           ubg=self.ubg_relaxed)
+        stats = self.relaxed.stats()
+        self.last_stats = [stats]
         x = np.array(sol["x"]).reshape(-1)
-        return x[:3], x[3:6], self.solver.stats(), elapsed
+        if not (stats.get("success", False) and self.limits_hold(x, p)):
+            sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+            stats = self.solver.stats()
+            self.last_stats.append(stats)
+            x = np.array(sol["x"]).reshape(-1)
+        elapsed = time.perf_counter() - tic
+        stats = {**stats, "iter_count": sum(int(st.get("iter_count", 0)) for st in self.last_stats),
+                 "relaxed_only": len(self.last_stats) == 1}
+        return x[:3], x[3:6], stats, elapsed
 
 
 _CACHE: "weakref.WeakKeyDictionary[Robot, dict]" = weakref.WeakKeyDictionary()

@@ -119,9 +119,10 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
         times.append(res.solve_time_s)
     t_lrst = statistics.median(times)
     iters = res.iterations
-    stats = lrst.lrst_problem(robot, limb, n).solver.stats()
-    n_fun = {k[len("n_call_nlp_"):]: stats[k] for k in stats if k.startswith("n_call_nlp_")}
-    t_fun = sum(stats[k] for k in stats if k.startswith("t_wall_nlp_"))
+    solves = lrst.lrst_problem(robot, limb, n).last_stats  # the relaxed, maybe the full one
+    n_fun = {k[len("n_call_nlp_"):]: sum(st[k] for st in solves)
+             for k in solves[0] if k.startswith("n_call_nlp_")}
+    t_fun = sum(st[k] for st in solves for k in st if k.startswith("t_wall_nlp_"))
     bob_swing = lrst.BezierSwing(bezier.lrst_control_points(start, goal, x_bob[:3], x_bob[3:]),
                                  period)
     s_ours = lrst.score_swing(robot, q, limb, res.swing, height, weights)
@@ -132,7 +133,9 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
           f"(+{(t_callback - t_eval) * 1e6:.1f} us Python callback, removed), "
           f"{t_bob * 1e3:.1f} ms total ({t_bob_wall * 1e3:.1f} ms wall), "
           f"status {opt.last_optimize_result()}")
-    print(f"  LRST   : IPOPT {res.status}, {iters} iterations, evaluations "
+    print(f"  LRST   : IPOPT {res.status} ({len(solves)} solve(s): relaxed"
+          f"{', then full' if len(solves) > 1 else ', limits verified at every sample'}), "
+          f"{iters} iterations, evaluations "
           f"{', '.join(f'{k} {v}' for k, v in n_fun.items() if v)}; {t_fun * 1e3:.1f} ms in "
           f"compiled functions, {t_lrst * 1e3:.1f} ms total "
           f"({t_lrst / max(iters, 1) * 1e3:.2f} ms per iteration)")
