@@ -9,6 +9,7 @@ Pinocchio computes every quantity; this module selects rows and changes frames.
 """
 from __future__ import annotations
 
+import math
 import weakref
 
 import numpy as np
@@ -42,6 +43,8 @@ def base_velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:
     full = np.zeros((6, 6))
     full[:3, :3] = rot_t
     full[3:, 3:] = rot_t
+    if robot.nb == 6:  # every row (a free flyer): no selection needed
+        return full
     return full[np.ix_(robot.rows, robot.rows)]
 
 
@@ -158,13 +161,18 @@ def _two_link(r: float, s: float, la: float, lb: float) -> list[tuple[float, flo
     c = (r * r + s * s - la * la - lb * lb) / (2.0 * la * lb)
     if abs(c) > 1.0 + 1e-12:
         return []
-    tb = np.arccos(min(1.0, max(-1.0, c)))
-    return [(np.arctan2(s, r) - np.arctan2(lb * np.sin(t), la + lb * np.cos(t)), t)
-            for t in (tb, -tb)]
+    tb = math.acos(min(1.0, max(-1.0, c)))
+    base = math.atan2(s, r)
+    return [(base - math.atan2(lb * math.sin(t), la + lb * math.cos(t)), t) for t in (tb, -tb)]
 
 
 def _wrap(a):
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def _wrap_f(a: float) -> float:
+    """_wrap of one float (Python's % floors like numpy's): the IK runs on every tick."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def limb_ik(robot: Robot, limb: str, target: np.ndarray,
@@ -183,43 +191,49 @@ def limb_ik(robot: Robot, limb: str, target: np.ndarray,
     geo = limb_geometry(robot, limb)
     local = geo.root.actInv(np.array([target[0], target[1],
                                       target[2] if robot.root == "free_flyer" else 0.0]))
-    candidates, planes = [], []  # joint solutions; the 2-link problems they came from
+    lx, ly, lz = (float(v) for v in local)
+    candidates, planes = [], []  # joint solutions (3-tuples); the 2-link problems they came from
     if robot.root == "free_flyer":
-        yaw = np.arctan2(local[1], local[0])
-        rho = np.hypot(local[0], local[1])
-        for q1, radial in ((yaw, rho), (_wrap(yaw + np.pi), -rho)):
-            r, s = radial - geo.offset[0], local[2] - geo.offset[1]
+        yaw = math.atan2(ly, lx)
+        rho = math.hypot(lx, ly)
+        for q1, radial in ((yaw, rho), (_wrap_f(yaw + math.pi), -rho)):
+            r, s = radial - geo.offset[0], lz - geo.offset[1]
             planes.append((r, s, geo.l2, geo.l3))
-            candidates += [np.array([q1, ta, tb]) for ta, tb in _two_link(*planes[-1])]
+            candidates += [(q1, ta, tb) for ta, tb in _two_link(*planes[-1])]
     else:
-        phi = target[2] - np.arctan2(geo.root.rotation[1, 0], geo.root.rotation[0, 0])
-        wrist = local[:2] - geo.l3 * np.array([np.cos(phi), np.sin(phi)])
-        planes.append((wrist[0], wrist[1], geo.l1, geo.l2))
-        candidates += [np.array([ta, tb, _wrap(phi - ta - tb)])
-                       for ta, tb in _two_link(*planes[-1])]
+        phi = float(target[2]) - math.atan2(geo.root.rotation[1, 0], geo.root.rotation[0, 0])
+        wx, wy = lx - geo.l3 * math.cos(phi), ly - geo.l3 * math.sin(phi)
+        planes.append((wx, wy, geo.l1, geo.l2))
+        candidates += [(ta, tb, phi - ta - tb) for ta, tb in _two_link(*planes[-1])]
     if not candidates:
-        r, s, la, lb = min(planes, key=lambda p: abs(np.hypot(p[0], p[1]) - p[2]))
+        r, s, la, lb = min(planes, key=lambda p: abs(math.hypot(p[0], p[1]) - p[2]))
         raise UnreachableError(
             f"{robot.name} limb {limb!r}: target {np.round(target, 4).tolist()} is out of reach "
-            f"(distance {np.hypot(r, s):.4f} m, reach {abs(la - lb):.4f} to {la + lb:.4f} m)")
-    candidates = [_wrap(c) for c in candidates]
+            f"(distance {math.hypot(r, s):.4f} m, reach {abs(la - lb):.4f} to {la + lb:.4f} m)")
+    candidates = [(_wrap_f(a), _wrap_f(b), _wrap_f(c)) for a, b, c in candidates]
     tol = 1e-9
-    inside = [c for c in candidates if np.all(c >= lb.lower - tol) and np.all(c <= lb.upper + tol)]
+    lo, hi, rf = lb.lower.tolist(), lb.upper.tolist(), np.asarray(ref, dtype=float).tolist()
+    inside = [c for c in candidates if lo[0] - tol <= c[0] <= hi[0] + tol
+              and lo[1] - tol <= c[1] <= hi[1] + tol and lo[2] - tol <= c[2] <= hi[2] + tol]
     if not inside:
-        best = min(candidates, key=lambda c: np.sum(np.maximum(lb.lower - c, 0) +
-                                                    np.maximum(c - lb.upper, 0)))
+        best = np.array(min(candidates, key=lambda c: sum(max(lo[i] - c[i], 0.0) +
+                                                          max(c[i] - hi[i], 0.0)
+                                                          for i in range(3))))
         bad = [f"{jn}={np.degrees(v):.1f} deg not in [{np.degrees(lo):.1f}, {np.degrees(hi):.1f}]"
                for jn, v, lo, hi in zip(lb.joint_names, best, lb.lower, lb.upper)
                if v < lo - tol or v > hi + tol]
         raise JointLimitError(f"{robot.name} limb {limb!r}: target "
                               f"{np.round(target, 4).tolist()} needs {'; '.join(bad)}")
-    best = min(inside, key=lambda c: float(np.sum((c - ref) ** 2)))
-    return np.clip(best, lb.lower, lb.upper)
+    best = min(inside, key=lambda c: (c[0] - rf[0]) ** 2 + (c[1] - rf[1]) ** 2
+               + (c[2] - rf[2]) ** 2)
+    return np.array([min(max(v, a), b) for v, a, b in zip(best, lo, hi)])  # clipped
 
 
-def world_to_base_task(robot: Robot, q: np.ndarray, target_world: np.ndarray) -> np.ndarray:
-    """A world task target expressed in the base frame of configuration q."""
-    base = robot.base_placement(q)
+def world_to_base_task(robot: Robot, q: np.ndarray, target_world: np.ndarray,
+                       base: pin.SE3 | None = None) -> np.ndarray:
+    """A world task target expressed in the base frame of configuration q (or of ``base``,
+    the base placement when the caller already has it)."""
+    base = robot.base_placement(q) if base is None else base
     target_world = np.asarray(target_world, dtype=float)
     if robot.root == "free_flyer":
         return base.actInv(target_world)
@@ -235,3 +249,20 @@ def limb_ik_world(robot: Robot, q: np.ndarray, limb: str, target_world: np.ndarr
     target_world = check_vector(target_world, 3, f"IK target for {limb}")
     ref = robot.joint_positions(q, limb) if q_ref is None else q_ref
     return limb_ik(robot, limb, world_to_base_task(robot, q, target_world), ref)
+
+
+def limbs_ik_world(robot: Robot, q: np.ndarray, targets: dict) -> dict[str, np.ndarray]:
+    """limb_ik_world for several limbs at once ({limb: world target} -> {limb: joints}),
+    the base placement computed once: each limb's IK depends only on the base and on its
+    own joints (the reference), so this equals limb_ik_world limb by limb."""
+    q = robot.check_configuration(q)
+    base = robot.base_placement(q)
+    out = {}
+    for limb, target in targets.items():
+        if limb not in robot.limbs:
+            raise ValueError(f"{robot.name} has no limb {limb!r}; limbs: "
+                             f"{', '.join(robot.limbs)}")
+        target = check_vector(target, 3, f"IK target for {limb}")
+        out[limb] = limb_ik(robot, limb, world_to_base_task(robot, q, target, base),
+                            q[robot.limbs[limb].q_idx])
+    return out

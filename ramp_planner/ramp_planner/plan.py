@@ -33,6 +33,8 @@ from .lrst import LrstWeights, check_footholds, lrst_swing
 from .robots import Robot
 from .swing import baseline_swing
 
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
 METHODS = ("bl", "ramp", "ramp_qp")
 
 
@@ -118,21 +120,25 @@ class PhasePlanner:
         self.qp = D.qp_distributor(robot) if method == "ramp_qp" else None
 
     # --- recording and integration ------------------------------------------------------
-    def _record(self, q, xdot_b, vel):
+    def _record(self, q, xdot_b, vel) -> np.ndarray:
+        """Append one tick; returns its Pinocchio velocity v."""
+        v = M.velocity_vector(self.robot, q, xdot_b, vel)
         self.rows_t.append(self.t)
         self.rows_q.append(q.copy())
-        self.rows_v.append(M.velocity_vector(self.robot, q, xdot_b, vel))
+        self.rows_v.append(v)
         self.rows_xb.append(np.asarray(xdot_b, float).copy())
+        return v
 
     def _ik_all(self, q, targets: dict) -> np.ndarray | None:
         """q with every limb in ``targets`` moved by IK onto its world task target."""
-        for limb, target in targets.items():
-            try:
-                phi = K.limb_ik_world(self.robot, q, limb, target)
-            except K.IKError as exc:
-                self.verdict, self.failure = "joint_limit", f"t = {self.t:.2f} s: {exc}"
-                return None
-            q = self.robot.set_joint_positions(q, limb, phi)
+        try:
+            phis = K.limbs_ik_world(self.robot, q, targets)
+        except K.IKError as exc:
+            self.verdict, self.failure = "joint_limit", f"t = {self.t:.2f} s: {exc}"
+            return None
+        q = np.array(q, dtype=float)
+        for limb, phi in phis.items():
+            q[self.robot.limbs[limb].q_idx] = phi
         return q
 
     def _tick_velocities(self, swing_limb, xdot_sw):
@@ -149,14 +155,15 @@ class PhasePlanner:
         n = max(1, int(round(duration / self.dt)))
         t_local = np.arange(n) * duration / n
         supports = {k: c for k, c in self.contacts.items() if k != limb}
+        # The path's velocity at each tick and position at the next, in one call each.
+        xdot_path = path.sample(t_local, 1)
+        x_next = path.sample(t_local + duration / n)
         for k in range(n):
-            xdot_sw = path.sample([t_local[k]], 1)[0]
-            tick = self._tick_velocities(limb, xdot_sw)
-            self._record(self.q, tick.xdot_b, tick.joint_velocities)
-            v = M.velocity_vector(self.robot, self.q, tick.xdot_b, tick.joint_velocities)
+            tick = self._tick_velocities(limb, xdot_path[k])
+            v = self._record(self.q, tick.xdot_b, tick.joint_velocities)
             q_next = pin.integrate(self.robot.model, self.q, v * (duration / n))
             targets = dict(supports)
-            targets[limb] = path.sample([t_local[k] + duration / n])[0]
+            targets[limb] = x_next[k]
             q_next = self._ik_all(q_next, targets)
             if q_next is None:
                 return False
@@ -224,8 +231,9 @@ class PhasePlanner:
                 return False
             xdot_b = np.concatenate([dp * ds, rot @ dw * ds])[robot.rows]
             kin = D.LimbKinematics(robot, q, self.data)
-            jm, jb = kin.jm, kin.jb
-            vel = {n_: -D.damped_pinv(jm[n_])[0] @ jb[n_] @ xdot_b for n_ in robot.limbs}
+            pinv, _ = D.damped_pinv_batch(kin.jm_all)  # every limb's J^+ in one call
+            joint = -pinv @ (kin.jb_all @ xdot_b)[:, :, None]
+            vel = {n_: joint[k, :, 0] for k, n_ in enumerate(robot.limb_names)}
             self.q = q
             if k < n:
                 self._record(q, xdot_b, vel)
@@ -277,36 +285,45 @@ def diagnose(robot: Robot, plan: Plan, swings, singular_threshold: float) -> dic
     ldot = np.gradient(mom, plan.t, axis=0) if n > 1 else np.zeros_like(mom)
     lin = [i for i, r in enumerate(robot.rows) if r < 3]
     ang = [i for i, r in enumerate(robot.rows) if r >= 3]
-    manip = {name: np.inf for name in robot.limbs}
-    sigma = {name: np.inf for name in robot.limbs}
-    margin = {name: np.inf for name in robot.limbs}
+    names = robot.limb_names
+    lbs = [robot.limbs[name] for name in names]
     speed = {name: float(np.max(np.abs(plan.v[:, lb.v_idx]) / lb.velocity_limit))
-             for name, lb in robot.limbs.items()}
+             for name, lb in zip(names, lbs)}
+    # One kinematics pass per tick for every limb: gripper tasks and J_m (the same numbers
+    # as K.gripper_tasks and K.gripper_jacobians), then one batched SVD over all of them.
+    rows = K.task_rows(robot)
+    model = robot.model
+    tasks = np.empty((n, len(names), 3))
+    jms = np.empty((n, len(names), 3, 3))
+    for k in range(n):
+        pin.computeJointJacobians(model, data, plan.q[k])
+        pin.updateFramePlacements(model, data)
+        for i, lb in enumerate(lbs):
+            tasks[k, i] = K.task_of(robot, data.oMf[lb.frame_id])
+            jms[k, i] = pin.getFrameJacobian(model, data, lb.frame_id, _LWA)[rows][:, lb.v_idx]
+    sv = np.linalg.svd(jms, compute_uv=False) if n else np.ones((0, len(names), 3))
+    manip = {name: float(np.min(np.prod(sv[:, i], axis=1), initial=np.inf))
+             for i, name in enumerate(names)}
+    sigma = {name: float(np.min(sv[:, i, -1], initial=np.inf)) for i, name in enumerate(names)}
+    margin = {name: float(np.min(np.minimum(plan.q[:, lb.q_idx] - lb.lower,
+                                            lb.upper - plan.q[:, lb.q_idx]), initial=np.inf))
+              for name, lb in zip(names, lbs)}
     drift = 0.0
-    grasped = {name: True for name in robot.limbs}
+    grasped = {name: True for name in names}
     cmd = sorted(plan.gripper_commands)
     ci = 0
     contact_pts = {}
+    pos_rows = 3 if robot.root == "free_flyer" else 2  # position, not the angle
     for k in range(n):
         while ci < len(cmd) and cmd[ci][0] <= plan.t[k] + 1e-12:
             _, limb, what = cmd[ci]
             grasped[limb] = what == "grasp"
             contact_pts.pop(limb, None)
             ci += 1
-        q = plan.q[k]
-        tasks = K.gripper_tasks(robot, q, data)
-        for name, lb in robot.limbs.items():
-            _, jm = K.gripper_jacobians(robot, q, name, data)
-            s = np.linalg.svd(jm, compute_uv=False)
-            manip[name] = min(manip[name], float(np.prod(s)))
-            sigma[name] = min(sigma[name], float(s[-1]))
-            phi = q[lb.q_idx]
-            margin[name] = min(margin[name], float(np.min(np.minimum(phi - lb.lower,
-                                                                     lb.upper - phi))))
+        for i, name in enumerate(names):
             if grasped[name]:
-                ref = contact_pts.setdefault(name, tasks[name])
-                pos_rows = 3 if robot.root == "free_flyer" else 2  # position, not the angle
-                drift = max(drift, float(np.linalg.norm((tasks[name] - ref)[:pos_rows])))
+                ref = contact_pts.setdefault(name, tasks[k, i])
+                drift = max(drift, float(np.linalg.norm((tasks[k, i] - ref)[:pos_rows])))
     per_swing = []
     for sw in swings:
         mask = (plan.t >= sw["t0"]) & (plan.t <= sw["t1"])

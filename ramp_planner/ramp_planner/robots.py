@@ -157,6 +157,8 @@ def check_vector(x, size: int, what: str, names: list[str] | None = None) -> np.
     arr = np.asarray(x, dtype=float).reshape(-1)
     if arr.size != size:
         raise ValueError(f"{what} has {arr.size} entries, expected {size}")
+    if np.isfinite(arr).all():  # the common case first: this check runs on every tick
+        return arr
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
         labels = [names[i] if names else str(i) for i in bad]
