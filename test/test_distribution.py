@@ -157,6 +157,19 @@ def test_batched_damped_pinv_equals_the_single_one():
             assert np.allclose(pinv[k], single) and np.isclose(s_min[k], s_single)
 
 
+def test_batched_damped_solve_equals_the_single_pseudo_inverse():
+    """J^+ rhs by the batched solve, with and without a damped (near-singular) matrix in
+    the stack, against damped_pinv's SVD route matrix by matrix."""
+    u, _, vt = np.linalg.svd(RNG.normal(size=(3, 3)))
+    mats = np.stack([RNG.normal(size=(3, 3)) + 3 * np.eye(3), u @ np.diag([1.0, 0.3, 0.01]) @ vt])
+    rhs = RNG.normal(size=(2, 3, 7))
+    for stack, r in ((mats[:1], rhs[:1]), (mats, rhs)):
+        sol, s_min = D.damped_solve_batch(stack, r)
+        for k in range(len(stack)):
+            single, s_single = D.damped_pinv(stack[k])
+            assert np.allclose(sol[k], single @ r[k], atol=1e-12) and np.isclose(s_min[k], s_single)
+
+
 def test_one_pass_kinematics_equal_the_foundation(robot):
     """The MD tick's one-pass Jacobians and momentum matrices against kinematics.py and
     momentum.py, at random states."""

@@ -67,6 +67,18 @@ def damped_pinv_batch(j: np.ndarray, eps: float = DLS_EPS, lam_max: float = DLS_
     return (vt.transpose(0, 2, 1) * inv[:, None, :]) @ u.transpose(0, 2, 1), s_min
 
 
+def damped_solve_batch(j: np.ndarray, rhs: np.ndarray, eps: float = DLS_EPS,
+                       lam_max: float = DLS_LAMBDA_MAX) -> tuple[np.ndarray, np.ndarray]:
+    """(J^+ rhs, sigma_min) for a stack of square J (k x n x n) and right-hand sides
+    (k x n x m), J^+ damped_pinv's: a batched LU solve where no J needs damping (the same
+    numbers as the plain inverse, without forming it), else damped_pinv_batch's SVD."""
+    s_min = np.linalg.svd(j, compute_uv=False)[:, -1]
+    if np.all(s_min >= eps):
+        return np.linalg.solve(j, rhs), s_min
+    pinv, s_min = damped_pinv_batch(j, eps, lam_max)
+    return pinv @ rhs, s_min
+
+
 @dataclass
 class Tick:
     """One tick's velocities: base (world axes) and per-limb joints, with diagnostics."""
@@ -91,6 +103,11 @@ class _Layout:
         # J_m is then the k-th diagonal block.
         self.blocks = np.array_equal(self.v_idx.reshape(-1), robot.nb + np.arange(3 * n))
         self.diag = np.arange(n)
+        # jacs[jm_index] is every limb's J_m (limbs x task x 3) in one indexing operation.
+        self.jm_index = (self.diag[:, None, None], np.arange(3)[None, :, None],
+                         self.v_idx[:, None, :])
+        self.v_flat = self.v_idx.reshape(-1)  # every limb's joint columns, limb by limb
+        self.nb = robot.nb
 
 
 _LAYOUT: "weakref.WeakKeyDictionary[Robot, _Layout]" = weakref.WeakKeyDictionary()
@@ -122,8 +139,9 @@ class LimbKinematics:
             self.jm_all = jacs[:, :, nb:].reshape(n, 3, n, 3)[lay.diag, :, lay.diag]
             self.hbm_all = ag[:, nb:].reshape(nb, n, 3).transpose(1, 0, 2)
         else:
-            self.jm_all = np.take_along_axis(jacs, lay.v_idx[:, None, :], axis=2)
+            self.jm_all = jacs[lay.jm_index]
             self.hbm_all = ag[:, lay.v_idx].transpose(1, 0, 2)  # limbs x nb x 3
+        self.hbm_flat = ag[:, lay.v_flat]  # nb x 3 limbs: the H_bm side by side
         self.names = robot.limb_names
 
     # Per-limb views, for callers that want names.
@@ -175,23 +193,29 @@ def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha:
     kin = LimbKinematics(robot, q, robot.new_data() if data is None else data)
     names = robot.limb_names
     k_sw = names.index(swing_limb)
-    pinv, s_min = damped_pinv_batch(kin.jm_all, eps, lam_max)
-    phid_sw0 = pinv[k_sw] @ xdot_sw
+    # One batched solve for every limb: J^+ J_b (the joints per unit base velocity) and,
+    # in an extra column, J^+ xdot_sw (used for the swing limb only).
+    n_l, nb = len(names), robot.nb
+    rhs = np.empty((n_l, 3, nb + 1))
+    rhs[:, :, :nb] = kin.jb_all
+    rhs[:, :, nb] = xdot_sw
+    sol, s_min = damped_solve_batch(kin.jm_all, rhs, eps, lam_max)
+    coupling = -sol[:, :, :nb]  # limbs x 3 x nb
+    phid_sw0 = sol[k_sw, :, nb]
     l_sw = kin.hbm_all[k_sw] @ phid_sw0
-    # Each limb's joint velocity per unit base velocity: -J^+ J_b.
-    coupling = -pinv @ kin.jb_all
-    weight = np.ones(len(names))
-    weight[k_sw] = alpha if swing_coupling == "alpha" else 1.0
-    h_eff = kin.hb + np.tensordot(weight, kin.hbm_all @ coupling, axes=1)
+    # H_b' - sum_sup H_bm,i J_i^+ J_b,i (eq. 8) as one (nb x 3 limbs) @ (3 limbs x nb) product.
+    hbm_w = kin.hbm_flat.copy()
+    hbm_w[:, 3 * k_sw:3 * k_sw + 3] *= alpha if swing_coupling == "alpha" else 1.0
+    h_eff = kin.hb + hbm_w @ coupling.reshape(3 * n_l, nb)
     try:
         xdot_b = -alpha * np.linalg.solve(h_eff, l_sw)
     except np.linalg.LinAlgError:
         xdot_b = -alpha * np.linalg.lstsq(h_eff, l_sw, rcond=None)[0]
     joint = coupling @ xdot_b
     joint[k_sw] += phid_sw0
-    vel = {n: joint[k] for k, n in enumerate(names)}
-    sig = {n: float(s_min[k]) for k, n in enumerate(names)}
-    return Tick(xdot_b, vel, sig, any(s < eps for s in sig.values()))
+    sig = s_min.tolist()
+    return Tick(xdot_b, dict(zip(names, joint)), dict(zip(names, sig)),
+                any(v < eps for v in sig))
 
 
 # --- ramp_qp ---------------------------------------------------------------------------
