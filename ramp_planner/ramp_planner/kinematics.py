@@ -188,6 +188,12 @@ def limb_ik(robot: Robot, limb: str, target: np.ndarray,
     lb = robot.limbs[limb]
     target = check_vector(target, 3, f"IK target for {limb}")
     ref = lb.stance if q_ref is None else check_vector(q_ref, 3, f"IK reference for {limb}")
+    return _limb_ik(robot, limb, target, ref)
+
+
+def _limb_ik(robot: Robot, limb: str, target: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """limb_ik with its inputs already checked (finite 3-vectors)."""
+    lb = robot.limbs[limb]
     geo = limb_geometry(robot, limb)
     local = geo.root.actInv(np.array([target[0], target[1],
                                       target[2] if robot.root == "free_flyer" else 0.0]))
@@ -263,6 +269,7 @@ def limbs_ik_world(robot: Robot, q: np.ndarray, targets: dict) -> dict[str, np.n
             raise ValueError(f"{robot.name} has no limb {limb!r}; limbs: "
                              f"{', '.join(robot.limbs)}")
         target = check_vector(target, 3, f"IK target for {limb}")
-        out[limb] = limb_ik(robot, limb, world_to_base_task(robot, q, target, base),
-                            q[robot.limbs[limb].q_idx])
+        # q is checked above, so the reference (its joints) and the base-frame target are too.
+        out[limb] = _limb_ik(robot, limb, world_to_base_task(robot, q, target, base),
+                             q[robot.limbs[limb].q_idx])
     return out

@@ -18,9 +18,12 @@ e >= +-(h - z) for the abs terms, and max_k z_k as the curve's height z(s*) at a
 parameter s* with z(s*) >= z_k for all k (so z(s*) lies between the sampled and the true
 maximum of the polynomial, a few micrometres apart at dt = 0.01 s).
 
-One IPOPT problem is built per (robot, limb, N, reference branch) and cached; a solve only
-changes its parameters (start, goal, height, period, base pose, weights). The per-sample
-function and its Jacobian run as compiled C (compiled.py) when a C compiler is available.
+Two IPOPT problems are built per (robot, limb, N, reference branch) and cached; a solve only
+changes their parameters (start, goal, height, period, base pose, weights). The relaxed one
+leaves out the joint-limit, reach and floor rows; they are checked at every sample after
+its solve, with the full problem's bounds, and the full problem is solved only if one breaks
+(LrstProblem). The per-sample function and its Jacobian run as compiled C (compiled.py) when
+a C compiler is available.
 """
 from __future__ import annotations
 

@@ -277,6 +277,27 @@ def robot_normal(robot: Robot) -> np.ndarray:
     return np.asarray(robot.surface_normal, dtype=float)
 
 
+def _support_drift(robot: Robot, plan: Plan, tasks: np.ndarray) -> float:
+    """The largest distance of a grasping gripper from where it grasped (its task at the
+    first tick after its last gripper command, or at the start), over the plan; tasks is
+    ticks x limbs x 3. Per limb: its commands split the ticks into segments (a command at
+    t applies from the first tick at or after t), and a segment after a release is free."""
+    pos_rows = 3 if robot.root == "free_flyer" else 2  # position, not the angle
+    cmd = sorted(plan.gripper_commands)
+    drift = 0.0
+    for i, name in enumerate(robot.limb_names):
+        times = np.array([c[0] for c in cmd if c[1] == name])
+        grasp = np.array([True] + [c[2] == "grasp" for c in cmd if c[1] == name])
+        seg = np.searchsorted(times, plan.t + 1e-12, side="right") if times.size \
+            else np.zeros(len(plan.t), dtype=int)  # commands applied by each tick
+        first = np.searchsorted(seg, seg)  # seg is sorted: the first tick of each segment
+        held = grasp[seg]
+        if held.any():
+            err = tasks[held, i, :pos_rows] - tasks[first[held], i, :pos_rows]
+            drift = max(drift, float(np.sqrt((err ** 2).sum(axis=1)).max()))
+    return drift
+
+
 def diagnose(robot: Robot, plan: Plan, swings, singular_threshold: float) -> dict:
     """Reaction per swing, manipulability, joint margins, support drift, verdict."""
     data = robot.new_data()
@@ -308,22 +329,7 @@ def diagnose(robot: Robot, plan: Plan, swings, singular_threshold: float) -> dic
     margin = {name: float(np.min(np.minimum(plan.q[:, lb.q_idx] - lb.lower,
                                             lb.upper - plan.q[:, lb.q_idx]), initial=np.inf))
               for name, lb in zip(names, lbs)}
-    drift = 0.0
-    grasped = {name: True for name in names}
-    cmd = sorted(plan.gripper_commands)
-    ci = 0
-    contact_pts = {}
-    pos_rows = 3 if robot.root == "free_flyer" else 2  # position, not the angle
-    for k in range(n):
-        while ci < len(cmd) and cmd[ci][0] <= plan.t[k] + 1e-12:
-            _, limb, what = cmd[ci]
-            grasped[limb] = what == "grasp"
-            contact_pts.pop(limb, None)
-            ci += 1
-        for i, name in enumerate(names):
-            if grasped[name]:
-                ref = contact_pts.setdefault(name, tasks[k, i])
-                drift = max(drift, float(np.linalg.norm((tasks[k, i] - ref)[:pos_rows])))
+    drift = _support_drift(robot, plan, tasks)
     per_swing = []
     for sw in swings:
         mask = (plan.t >= sw["t0"]) & (plan.t <= sw["t1"])
