@@ -6,6 +6,7 @@ import pytest
 
 from ramp_planner import distribution as D
 from ramp_planner import momentum as M
+from ramp_planner.kinematics import gripper_jacobians
 
 RNG = np.random.default_rng(77)
 
@@ -168,6 +169,29 @@ def test_batched_damped_solve_equals_the_single_pseudo_inverse():
         for k in range(len(stack)):
             single, s_single = D.damped_pinv(stack[k])
             assert np.allclose(sol[k], single @ r[k], atol=1e-12) and np.isclose(s_min[k], s_single)
+
+
+def test_undamped_inverse_only_where_no_damping_is_provable():
+    """The SVD-free fast route of the MD tick: the plain inverses when every sigma_min is
+    above eps (damped_pinv's own answer then), None as soon as one is below it."""
+    u, _, vt = np.linalg.svd(RNG.normal(size=(3, 3)))
+    well = np.stack([u @ np.diag([1.0, 0.5, 0.2]) @ vt, 2 * np.eye(3)])
+    inv = D.undamped_inverse_batch(well)
+    assert inv is not None
+    for k in range(2):
+        assert np.allclose(inv[k], D.damped_pinv(well[k])[0], atol=1e-12)
+    near = np.stack([well[0], u @ np.diag([1.0, 0.5, 0.04]) @ vt])  # sigma_min < DLS_EPS
+    assert D.undamped_inverse_batch(near) is None
+    assert D.undamped_inverse_batch(np.stack([np.zeros((3, 3))])) is None  # singular
+
+
+def test_md_tick_reports_each_limbs_smallest_singular_value(hubrobo):
+    q = hubrobo.stance_q()
+    tick = D.md_tick(hubrobo, q, "lh", [0.05, 0.0, 0.03], 0.5)
+    for name in hubrobo.limb_names:
+        _, jm = gripper_jacobians(hubrobo, q, name)
+        assert np.isclose(tick.sigma_min[name], np.linalg.svd(jm, compute_uv=False)[-1])
+    assert set(tick.sigma_min) == set(hubrobo.limb_names) and not tick.damped
 
 
 def test_one_pass_kinematics_equal_the_foundation(robot):

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import warnings
 import weakref
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -79,13 +80,52 @@ def damped_solve_batch(j: np.ndarray, rhs: np.ndarray, eps: float = DLS_EPS,
     return pinv @ rhs, s_min
 
 
+def undamped_inverse_batch(j: np.ndarray, eps: float = DLS_EPS) -> np.ndarray | None:
+    """The plain inverses of a stack of square J if every sigma_min is provably >= eps
+    (then damped_pinv is the plain inverse), else None. The proof is cheap, with no SVD:
+    sigma_min = 1 / ||J^-1||_2 >= 1 / ||J^-1||_F. It is conservative (by up to sqrt(n)):
+    an inconclusive stack goes to the SVD route, which decides exactly."""
+    try:
+        inv = np.linalg.inv(j)
+    except np.linalg.LinAlgError:
+        return None
+    frob = np.sqrt(np.einsum("kij,kij->k", inv, inv))
+    return inv if np.all(frob * eps <= 1.0) else None  # (also False for a NaN)
+
+
+class _LazySigma(Mapping):
+    """{limb: sigma_min of its J_m}, by an SVD on first access only (the MD tick's fast
+    route does not need the values to decide, and most callers never read them)."""
+
+    def __init__(self, names, jm):
+        self._names, self._jm, self._values = names, jm, None
+
+    def _get(self) -> dict[str, float]:
+        if self._values is None:
+            s = np.linalg.svd(self._jm, compute_uv=False)[:, -1]
+            self._values = dict(zip(self._names, s.tolist()))
+        return self._values
+
+    def __getitem__(self, key):
+        return self._get()[key]
+
+    def __iter__(self):
+        return iter(self._names)
+
+    def __len__(self):
+        return len(self._names)
+
+    def __repr__(self):
+        return repr(self._get())
+
+
 @dataclass
 class Tick:
     """One tick's velocities: base (world axes) and per-limb joints, with diagnostics."""
 
     xdot_b: np.ndarray
     joint_velocities: dict[str, np.ndarray]
-    sigma_min: dict[str, float] = field(default_factory=dict)  # of each limb's J_m
+    sigma_min: Mapping[str, float] = field(default_factory=dict)  # of each limb's J_m
     damped: bool = False  # a pseudo-inverse was damped (near a singularity)
     status: str = "ok"
 
@@ -133,15 +173,19 @@ class LimbKinematics:
             tmap = tmap[np.ix_(robot.rows, robot.rows)]
         jacs = np.array([pin.getFrameJacobian(model, data, f, _LWA)[lay.rows] for f in lay.frames])
         self.jb_all = jacs[:, :, :nb] @ tmap  # limbs x task x nb
-        ag = pin.computeCentroidalMap(model, data, q)[robot.rows]
+        ag = pin.computeCentroidalMap(model, data, q)
+        if nb != 6:
+            ag = ag[robot.rows]
         self.hb = ag[:, :nb] @ tmap
         if lay.blocks:
             self.jm_all = jacs[:, :, nb:].reshape(n, 3, n, 3)[lay.diag, :, lay.diag]
             self.hbm_all = ag[:, nb:].reshape(nb, n, 3).transpose(1, 0, 2)
         else:
             self.jm_all = jacs[lay.jm_index]
-            self.hbm_all = ag[:, lay.v_idx].transpose(1, 0, 2)  # limbs x nb x 3
-        self.hbm_flat = ag[:, lay.v_flat]  # nb x 3 limbs: the H_bm side by side
+            self.hbm_flat = ag[:, lay.v_flat]  # nb x 3 limbs: the H_bm side by side
+            self.hbm_all = self.hbm_flat.reshape(nb, n, 3).transpose(1, 0, 2)  # limbs x nb x 3
+        if lay.blocks:
+            self.hbm_flat = ag[:, nb:]
         self.names = robot.limb_names
 
     # Per-limb views, for callers that want names.
@@ -196,12 +240,20 @@ def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha:
     # One batched solve for every limb: J^+ J_b (the joints per unit base velocity) and,
     # in an extra column, J^+ xdot_sw (used for the swing limb only).
     n_l, nb = len(names), robot.nb
-    rhs = np.empty((n_l, 3, nb + 1))
-    rhs[:, :, :nb] = kin.jb_all
-    rhs[:, :, nb] = xdot_sw
-    sol, s_min = damped_solve_batch(kin.jm_all, rhs, eps, lam_max)
-    coupling = -sol[:, :, :nb]  # limbs x 3 x nb
-    phid_sw0 = sol[k_sw, :, nb]
+    inv = undamped_inverse_batch(kin.jm_all, eps)
+    if inv is not None:  # every limb provably away from a singularity: J^+ = J^-1
+        coupling = -(inv @ kin.jb_all)  # limbs x 3 x nb
+        phid_sw0 = inv[k_sw] @ xdot_sw
+        sig, damped = _LazySigma(names, kin.jm_all), False
+    else:
+        rhs = np.empty((n_l, 3, nb + 1))
+        rhs[:, :, :nb] = kin.jb_all
+        rhs[:, :, nb] = xdot_sw
+        sol, s_min = damped_solve_batch(kin.jm_all, rhs, eps, lam_max)
+        coupling = -sol[:, :, :nb]
+        phid_sw0 = sol[k_sw, :, nb]
+        sig = dict(zip(names, s_min.tolist()))
+        damped = any(v < eps for v in sig.values())
     l_sw = kin.hbm_all[k_sw] @ phid_sw0
     # H_b' - sum_sup H_bm,i J_i^+ J_b,i (eq. 8) as one (nb x 3 limbs) @ (3 limbs x nb) product.
     hbm_w = kin.hbm_flat.copy()
@@ -213,9 +265,7 @@ def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha:
         xdot_b = -alpha * np.linalg.lstsq(h_eff, l_sw, rcond=None)[0]
     joint = coupling @ xdot_b
     joint[k_sw] += phid_sw0
-    sig = s_min.tolist()
-    return Tick(xdot_b, dict(zip(names, joint)), dict(zip(names, sig)),
-                any(v < eps for v in sig))
+    return Tick(xdot_b, dict(zip(names, joint)), sig, damped)
 
 
 # --- ramp_qp ---------------------------------------------------------------------------
