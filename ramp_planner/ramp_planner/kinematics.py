@@ -134,6 +134,7 @@ class LimbGeometry:
                      "a yaw joint about +z and two pitch joints about -y")
             _require(abs(t2[1]) < 1e-12, robot, limb, "joint 2 in the x-z plane of joint 1")
             self.offset = np.array([t2[0], t2[2]])  # coxa: horizontal, vertical
+            self.offset_f = (float(t2[0]), float(t2[2]))  # the same, as floats for the IK
         else:
             _require(all(np.allclose(a, [0, 0, 1]) for a in (a1, a2, a3)), robot, limb,
                      "three joints about +z")
@@ -195,15 +196,16 @@ def _limb_ik(robot: Robot, limb: str, target: np.ndarray, ref: np.ndarray) -> np
     """limb_ik with its inputs already checked (finite 3-vectors)."""
     lb = robot.limbs[limb]
     geo = limb_geometry(robot, limb)
-    local = geo.root.actInv(np.array([target[0], target[1],
-                                      target[2] if robot.root == "free_flyer" else 0.0]))
-    lx, ly, lz = (float(v) for v in local)
+    planar = robot.root != "free_flyer"
+    local = geo.root.actInv(np.array([target[0], target[1], 0.0]) if planar else target)
+    lx, ly, lz = local.tolist()
     candidates, planes = [], []  # joint solutions (3-tuples); the 2-link problems they came from
-    if robot.root == "free_flyer":
+    if not planar:
         yaw = math.atan2(ly, lx)
         rho = math.hypot(lx, ly)
+        off_r, off_z = geo.offset_f
         for q1, radial in ((yaw, rho), (_wrap_f(yaw + math.pi), -rho)):
-            r, s = radial - geo.offset[0], lz - geo.offset[1]
+            r, s = radial - off_r, lz - off_z
             planes.append((r, s, geo.l2, geo.l3))
             candidates += [(q1, ta, tb) for ta, tb in _two_link(*planes[-1])]
     else:
@@ -218,7 +220,7 @@ def _limb_ik(robot: Robot, limb: str, target: np.ndarray, ref: np.ndarray) -> np
             f"(distance {math.hypot(r, s):.4f} m, reach {abs(la - lb):.4f} to {la + lb:.4f} m)")
     candidates = [(_wrap_f(a), _wrap_f(b), _wrap_f(c)) for a, b, c in candidates]
     tol = 1e-9
-    lo, hi, rf = lb.lower.tolist(), lb.upper.tolist(), np.asarray(ref, dtype=float).tolist()
+    lo, hi, rf = lb.lower.tolist(), lb.upper.tolist(), np.asarray(ref).tolist()
     inside = [c for c in candidates if lo[0] - tol <= c[0] <= hi[0] + tol
               and lo[1] - tol <= c[1] <= hi[1] + tol and lo[2] - tol <= c[2] <= hi[2] + tol]
     if not inside:

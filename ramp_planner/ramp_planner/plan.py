@@ -231,7 +231,9 @@ class PhasePlanner:
                 return False
             xdot_b = np.concatenate([dp * ds, rot @ dw * ds])[robot.rows]
             kin = D.LimbKinematics(robot, q, self.data)
-            pinv, _ = D.damped_pinv_batch(kin.jm_all)  # every limb's J^+ in one call
+            pinv = D.undamped_inverse_batch(kin.jm_all)  # every limb's J^+ in one call
+            if pinv is None:  # near a singularity: the damped SVD route
+                pinv, _ = D.damped_pinv_batch(kin.jm_all)
             joint = -pinv @ (kin.jb_all @ xdot_b)[:, :, None]
             vel = {n_: joint[k, :, 0] for k, n_ in enumerate(robot.limb_names)}
             self.q = q
