@@ -176,8 +176,10 @@ class LrstProblem:
         self.lbx = np.concatenate([np.full(6, -inf), [0.0], np.zeros(4)])
         self.ubx = np.concatenate([np.full(6, inf), [1.0], np.full(4, inf)])
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.max_iter": 300, "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6,
-                "ipopt.acceptable_iter": 5,
+                # tol 1e-6 (IPOPT's default is 1e-8): on the gait's swings the optimal cost
+                # agrees to 1e-8 with that of tol 1e-8, in 2-3 fewer iterations.
+                "ipopt.max_iter": 300, "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
+                "ipopt.acceptable_iter": 2,
                 # L-BFGS: the exact Hessian of 2 x (N+1) epigraph rows costs more than the
                 # iterations it saves; the gradients and Jacobians stay exact.
                 "ipopt.hessian_approximation": "limited-memory",

@@ -304,7 +304,10 @@ def diagnose(robot: Robot, plan: Plan, swings, singular_threshold: float) -> dic
     """Reaction per swing, manipulability, joint margins, support drift, verdict."""
     data = robot.new_data()
     n = len(plan.t)
-    mom = np.array([M.total_momentum(robot, plan.q[k], plan.v[k], data) for k in range(n)])
+    model = robot.model
+    # The plan's own states (already checked): M.total_momentum without its input checks.
+    mom = np.array([pin.computeCentroidalMomentum(model, data, plan.q[k], plan.v[k]).vector
+                    for k in range(n)]).reshape(n, 6)[:, robot.rows]
     ldot = np.gradient(mom, plan.t, axis=0) if n > 1 else np.zeros_like(mom)
     lin = [i for i, r in enumerate(robot.rows) if r < 3]
     ang = [i for i, r in enumerate(robot.rows) if r >= 3]
@@ -315,7 +318,6 @@ def diagnose(robot: Robot, plan: Plan, swings, singular_threshold: float) -> dic
     # One kinematics pass per tick for every limb: gripper tasks and J_m (the same numbers
     # as K.gripper_tasks and K.gripper_jacobians), then one batched SVD over all of them.
     rows = K.task_rows(robot)
-    model = robot.model
     tasks = np.empty((n, len(names), 3))
     jms = np.empty((n, len(names), 3, 3))
     for k in range(n):
