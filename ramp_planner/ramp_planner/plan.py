@@ -219,27 +219,27 @@ class PhasePlanner:
         n = max(1, int(round(duration / self.dt)))
         dp = target.translation - start.translation
         dw = pin.log3(start.rotation.T @ target.rotation)  # body-frame rotation vector
+        s_all, ds_all = _quintic_s(np.arange(n + 1) / n)  # the timing of every tick at once
         for k in range(n + 1):
-            tau = k / n
-            s, ds = _quintic_s(np.array([tau]))
-            s, ds = float(s[0]), float(ds[0]) / duration
+            s, ds = float(s_all[k]), float(ds_all[k]) / duration
             rot = start.rotation @ pin.exp3(s * dw)
             pose = pin.SE3(rot, start.translation + s * dp)
             q = robot.with_base(self.q, pose)
             q = self._ik_all(q, self.contacts)
             if q is None:
                 return False
+            self.q = q
+            if k == n:  # the final pose: the next phase records it
+                break
             xdot_b = np.concatenate([dp * ds, rot @ dw * ds])[robot.rows]
             kin = D.LimbKinematics(robot, q, self.data)
             pinv = D.undamped_inverse_batch(kin.jm_all)  # every limb's J^+ in one call
             if pinv is None:  # near a singularity: the damped SVD route
                 pinv, _ = D.damped_pinv_batch(kin.jm_all)
             joint = -pinv @ (kin.jb_all @ xdot_b)[:, :, None]
-            vel = {n_: joint[k, :, 0] for k, n_ in enumerate(robot.limb_names)}
-            self.q = q
-            if k < n:
-                self._record(q, xdot_b, vel)
-                self.t += duration / n
+            vel = {name: joint[i, :, 0] for i, name in enumerate(robot.limb_names)}
+            self._record(q, xdot_b, vel)
+            self.t += duration / n
         self.phases.append({"kind": "base", "t0": t0, "t1": self.t})
         return True
 
