@@ -2,6 +2,7 @@
 they complete a crawl-gait cycle on HubRobo, every trajectory is one a
 joint_trajectory_controller accepts; bad inputs and parameters give a diagnostic, no crash."""
 import json
+import math
 import sys
 import time
 
@@ -37,8 +38,10 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.events, self.trajectories, self.diag = [], [], {}
-        self.base, self.markers = [], []
+        self.base, self.markers, self.odom = [], [], None
         n = self.node
+        n.create_subscription(Odometry, topics.ODOM, lambda m: setattr(self, "odom", m),
+                              qos.STREAM)
         n.create_subscription(String, topics.EVENTS,
                               lambda m: self.events.append(json.loads(m.data)), qos.EVENTS)
         n.create_subscription(JointTrajectory, topics.JOINT_TRAJECTORY,
@@ -119,6 +122,10 @@ def test_planner_and_sim_bridge_complete_a_crawl_cycle(probe, tmp_path, hubrobo)
     assert all(e["lrst_solve_ms"] > 0 for e in starts if e["what"] == "leg")
     goal = next(e for e in probe.events if e["kind"] == "goal_reached")
     assert goal["distance_m"] == pytest.approx(0.08, abs=0.01)  # four base moves of 0.02 m
+    # each base move ends at the nominal pose, level again however MD turned the base in the
+    # swings: only if every phase is planned from where the last one really leaves the base
+    o = probe.odom.pose.pose.orientation
+    assert math.degrees(2 * math.acos(min(1.0, abs(o.w)))) < 2.0
     joints = list(robot_joint_names("hubrobo"))
     limb_q = {n: i for lb in hubrobo.limbs.values() for n, i in zip(lb.joint_names, lb.q_idx)}
     lower = np.array([hubrobo.model.lowerPositionLimit[limb_q[n]] for n in joints])

@@ -7,7 +7,7 @@ import pytest
 from ramp_planner import kinematics as K
 from ramp_planner.gait import CrawlGait, SingleStep
 from ramp_planner.plan import plan_crawl
-from ramp_planner.schedule import Schedule, joints_at_end, stitch
+from ramp_planner.schedule import Schedule, start_of_next, stitch
 
 
 @pytest.fixture(scope="module")
@@ -64,13 +64,31 @@ def test_a_late_phase_is_shifted_not_squeezed(crawl_phases):
     assert np.max(np.diff(times)) == pytest.approx(2.0, abs=1e-9)  # a hold, then the phase
 
 
-def test_the_next_phase_starts_from_the_measured_base(hubrobo, crawl_phases):
+def test_the_next_phase_starts_where_the_running_one_leaves_the_robot(hubrobo, crawl_phases):
+    swing = crawl_phases[0]  # momentum distribution moves and rotates the base in a swing
+    plan = swing.plan
+    k = 40
+    now = swing.t0 + plan.t[k] - plan.t[0]
+    moved = hubrobo.base_placement(plan.q[k]).actInv(hubrobo.base_placement(plan.q[-1]))
+    assert np.linalg.norm(pin.log6(moved).vector) > 1e-3  # the base still has a way to go
+    # measured where the plan says: the prediction is the plan's end
+    q = start_of_next(hubrobo, swing, plan.q[k], now)
+    assert np.allclose(pin.difference(hubrobo.model, q, plan.q[-1]), 0.0, atol=1e-9)
+    # the whole robot displaced by D: the end is displaced by D, the joints are the plan's
+    D = pin.SE3(pin.exp3(np.array([0.01, -0.02, 0.05])), np.array([0.003, -0.002, 0.002]))
+    q_measured = hubrobo.with_base(plan.q[k], D * hubrobo.base_placement(plan.q[k]))
+    q = start_of_next(hubrobo, swing, q_measured, now)
+    expected = hubrobo.with_base(plan.q[-1], D * hubrobo.base_placement(plan.q[-1]))
+    assert np.allclose(pin.difference(hubrobo.model, q, expected), 0.0, atol=1e-9)
+    # so the next plan's contacts are where the displaced robot's grippers end up
+    grippers = K.gripper_tasks(hubrobo, expected)
+    for limb, p in K.gripper_tasks(hubrobo, q).items():
+        assert np.allclose(p, grippers[limb], atol=1e-9)
+
+
+def test_the_first_phase_keeps_the_measured_grippers(hubrobo):
     q_measured = hubrobo.with_base(hubrobo.stance_q(), pin.SE3(pin.exp3(np.array(
         [0.0, 0.0, 0.05])), np.array([0.003, -0.002, 0.112])))
-    q = joints_at_end(hubrobo, crawl_phases[0], q_measured)
-    assert np.allclose(q[:7], q_measured[:7])
-    for limb in hubrobo.limbs.values():
-        assert np.allclose(q[limb.q_idx], crawl_phases[0].plan.q[-1][limb.q_idx])
     schedule = Schedule(hubrobo, CrawlGait(), "bl", 0.0, goal_distance=0.08)
     phase = schedule.plan_next(q_measured, 0.0)  # the grippers stay where they are measured
     supports = [n for n in hubrobo.limb_names if n != phase.limb]

@@ -4,7 +4,8 @@ through joint_trajectory_controller/joint_trajectory and the gripper commands.
     ros2 run ramp_planner planner --ros-args -p robot:=hubrobo -p method:=ramp -p alpha:=0.5
 
 It waits for joint_states, odom and every gripper's state; then, phase by phase (schedule.py),
-it plans from the measured base with the joints where the running phase ends, and publishes
+it plans from where the running phase will leave the robot (its joints' end, the measured base
+moved as the phase still plans to move it), and publishes
 the rest of the running phase joined to the next one, before it is due. Gripper commands go
 out at their times. Reaction-aware: when a support gripper's tension passes
 ``safety_fraction`` of ``holding_force`` it slows the rest of the running phase (``slowdown``);
@@ -39,7 +40,7 @@ from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
 from .robots import SPECS, load_robot
-from .schedule import Schedule, joints_at_end, stitch, stitch_base
+from .schedule import Schedule, start_of_next, stitch, stitch_base
 from .state import configuration
 
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
@@ -142,6 +143,7 @@ class Planner(Node):
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._q_latest = None
+        self._measured = (None, 0.0)  # (q, the node's time of it), stored as one reference
         self._worker = threading.Thread(target=self._planning_loop, name="planning",
                                         daemon=True)
         self._worker.start()
@@ -199,6 +201,7 @@ class Planner(Node):
             if self._watch_reactions(now):
                 return
         self._q_latest = q
+        self._measured = (q, now)
         with self._lock:
             if self.current is None or (self.following is None and not self.schedule.done):
                 self._wake.set()  # the planning thread has work
@@ -214,20 +217,20 @@ class Planner(Node):
 
     def _planning_loop(self) -> None:
         """Plan the first phase from the measured state, then each next one from the measured
-        base with the joints where the running phase ends; place and publish it."""
+        state predicted where the running phase ends (schedule.start_of_next); place and
+        publish it."""
         while not self._stop.is_set():
             self._wake.wait(timeout=0.5)
             self._wake.clear()
             if self._stop.is_set() or self.mode in ("holding", "done"):
                 continue
-            q = self._q_latest
+            q, stamp = self._measured
             with self._lock:
                 first = self.current is None
                 need = first or (self.following is None and not self.schedule.done)
-                start = q if first else (joints_at_end(self.robot, self.current, q)
-                                         if need else None)
-            if not need or q is None:
-                continue
+                if not need or q is None:
+                    continue
+                start = q if first else start_of_next(self.robot, self.current, q, stamp)
             if first and min(self.pub_traj.get_subscription_count(),
                              self.pub_events.get_subscription_count()) < self.wait_for_subscribers:
                 self.problem = (f"waiting for {self.wait_for_subscribers} subscribers of the "

@@ -4,7 +4,7 @@ joint trajectory that carries the rest of one phase into the next (for the plann
 A crawl is leg phases (release lift, swing, grasp lowering; gait.order) with a base move
 after each, for as many cycles as the goal distance needs; the dual-arm step is one leg
 phase. Each phase is planned by plan.PhasePlanner from a configuration the caller gives (the
-measured base with the joints where the previous phase ends) and placed at an absolute start
+state predicted where the previous phase ends: ``start_of_next``) and placed at an absolute start
 time; the base targets stay those of the gait's first measured pose, so drift does not add
 up. ``stitch`` joins what is left of the running phase to the next one as one trajectory
 from ``now``, so that a controller that replaces its trajectory on receipt (as ros2_control's
@@ -126,14 +126,21 @@ class Schedule:
         return phase
 
 
-def joints_at_end(robot: Robot, phase: Phase, q_measured: np.ndarray) -> np.ndarray:
-    """The measured configuration with the joints where ``phase`` leaves them: where the
-    next phase starts, the base being wherever the physics has put it."""
-    q = np.array(q_measured, dtype=float)
-    end = phase.plan.q[-1]
-    for limb in robot.limbs.values():
-        q[limb.q_idx] = end[limb.q_idx]
-    return q
+def start_of_next(robot: Robot, phase: Phase, q_measured: np.ndarray, now: float) -> np.ndarray:
+    """The predicted configuration where ``phase`` ends, from the state measured at ``now``:
+    the joints where the phase leaves them, and the base moved from its measured pose by the
+    motion the phase still plans for it (measured * planned(now)^-1 * planned(end)).
+
+    The base must be predicted, not taken as measured: momentum distribution moves (and
+    rotates) the base during a swing, and the next phase is planned before the running one
+    ends; joints at their end with the base where it is now would put every contact point of
+    the next plan where no gripper is."""
+    plan = phase.plan
+    k = int(np.searchsorted(plan.t, plan.t[0] + now - phase.t0 + 1e-9, side="right")) - 1
+    k = min(max(k, 0), len(plan.t) - 1)
+    moved = robot.base_placement(plan.q[k]).actInv(robot.base_placement(plan.q[-1]))
+    base = robot.base_placement(robot.check_configuration(q_measured, "measured state")) * moved
+    return robot.with_base(plan.q[-1], base)
 
 
 def _remaining(current: Phase | None, following: Phase | None, now: float):
