@@ -67,7 +67,9 @@ def test_dual_arm_plans_keep_the_fixed_limb_still_and_step(dual_arm, dual_plans)
     for (method, alpha), plan in dual_plans.items():
         assert support_drift(dual_arm, plan) < 1e-3, (method, alpha)
         assert within_limits(dual_arm, plan)
-        assert plan.t[-1] == pytest.approx(2.0) and np.all(np.diff(plan.t) > 0)
+        step = SingleStep()
+        assert plan.t[-1] == pytest.approx(step.swing_time + 2 * step.grip_time)
+        assert np.all(np.diff(plan.t) > 0)
         start = K.gripper_tasks(dual_arm, plan.q[0])["swing"]
         end = K.gripper_tasks(dual_arm, plan.q[-1])["swing"]
         assert np.allclose(end - start, [0.15, 0, 0], atol=1e-9)
@@ -100,14 +102,21 @@ def test_lrst_plan_reacts_less_than_the_baseline(dual_plans):
 
 
 def test_crawl_cycle_timing_commands_and_supports(hubrobo, crawl_bl):
-    plan = crawl_bl
-    assert plan.t[-1] == pytest.approx(12.0) and np.all(np.diff(plan.t) > 0)
+    plan, gait = crawl_bl, CrawlGait()
+    assert gait.cycle_time == pytest.approx(4 * (1.5 + 2 * 0.1 + 1.5))
+    assert plan.t[-1] == pytest.approx(gait.cycle_time) and np.all(np.diff(plan.t) > 0)
     assert np.max(np.diff(plan.t)) <= 0.01 + 1e-12
     cmds = plan.gripper_commands
     assert [c[1] for c in cmds if c[2] == "release"] == ["lh", "rh", "lf", "rf"]
     assert len([c for c in cmds if c[2] == "grasp"]) == 4
     for (t0, l0, a), (t1, l1, b) in zip(cmds[::2], cmds[1::2]):
-        assert l0 == l1 and a == "release" and b == "grasp" and t1 - t0 == pytest.approx(1.5)
+        assert l0 == l1 and a == "release" and b == "grasp"
+        assert t1 - t0 == pytest.approx(gait.grip_time + gait.leg_phase_time)
+        # the limb stands still while its gripper opens and after it closes
+        for t_a in (t0, t1):
+            k = np.flatnonzero((plan.t >= t_a - 1e-9) & (plan.t <= t_a + gait.grip_time + 1e-9))
+            assert len(k) == int(round(gait.grip_time / plan.dt)) + 1
+            assert np.all(plan.q[k] == plan.q[k[0]]) and np.all(plan.v[k[:-1]] == 0.0)
     assert support_drift(hubrobo, plan) < 1e-3
     assert within_limits(hubrobo, plan)
     advance = plan.q[-1][:3] - plan.q[0][:3]
@@ -119,7 +128,7 @@ def test_crawl_with_partial_distribution(hubrobo, crawl_ramp, crawl_bl):
     plan = crawl_ramp
     assert support_drift(hubrobo, plan) < 1e-3 and within_limits(hubrobo, plan)
     assert all(s["lrst_success"] for s in plan.diagnostics["swings"])
-    assert plan.t[-1] == pytest.approx(12.0)
+    assert plan.t[-1] == pytest.approx(CrawlGait().cycle_time)
     # Peak planned reaction per swing below the baseline's.
     for ours, base in zip(plan.diagnostics["swings"], crawl_bl.diagnostics["swings"]):
         assert ours["max_dl_lin"] < base["max_dl_lin"]
@@ -164,15 +173,26 @@ def test_ramp_qp_walks_where_full_distribution_hits_a_limit(hubrobo):
     than the baseline."""
     with pytest.warns(RuntimeWarning, match="joint_limit"):
         fmd = P.plan_crawl(hubrobo, method="ramp", alpha=1.0)
-    assert fmd.diagnostics["verdict"] == "joint_limit" and fmd.t[-1] < 12.0
+    assert fmd.diagnostics["verdict"] == "joint_limit" and fmd.t[-1] < CrawlGait().cycle_time
     assert within_limits(hubrobo, fmd)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # neither a QP failure nor a flag
         qp = P.plan_crawl(hubrobo, method="ramp_qp", alpha=1.0)
-    assert qp.ok and qp.t[-1] == pytest.approx(12.0)
+    assert qp.ok and qp.t[-1] == pytest.approx(CrawlGait().cycle_time)
     assert within_limits(hubrobo, qp) and support_drift(hubrobo, qp) < 1e-3
     for lb in hubrobo.limbs.values():
         assert np.all(np.abs(qp.v[:, lb.v_idx]) <= lb.velocity_limit + 1e-9)
     bl = P.plan_crawl(hubrobo, method="bl")
     assert max(s["max_dl_lin"] for s in qp.diagnostics["swings"]) < \
         0.5 * max(s["max_dl_lin"] for s in bl.diagnostics["swings"])
+
+
+def test_gaits_from_planner_parameters():
+    from ramp_planner.gait import gait_for
+    crawl = gait_for("hubrobo", {"swing_period": 2.0, "base_move": 0.03, "grip_time": 0.0,
+                                 "rate": 50.0})  # not a gait parameter: ignored
+    assert crawl == CrawlGait(leg_phase_time=2.0, base_step=0.03, grip_time=0.0)
+    step = gait_for("dual_arm", {"stride": 0.1, "base_move": 0.03, "lift": 0.01})
+    assert step == SingleStep(stride=0.1)
+    with pytest.raises(ValueError, match="grip_time"):
+        gait_for("hubrobo", {"grip_time": -0.1}).validate(("lf", "lh", "rh", "rf"))

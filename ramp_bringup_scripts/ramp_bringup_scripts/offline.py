@@ -17,17 +17,12 @@ import numpy as np
 
 
 def plan_scenario(robot, scenario, cycles: int = 1):
-    from ramp_planner.gait import CrawlGait, SingleStep
+    from ramp_planner.gait import gait_for
     from ramp_planner.plan import plan_crawl, plan_single_step
-    p = scenario.planner
+    gait = gait_for(robot.name, scenario.planner)
     if robot.name == "hubrobo":
-        gait = CrawlGait(stride=p.get("stride", 0.08), step_height=p.get("step_height", 0.04),
-                         lift=p.get("lift", 0.01), leg_phase_time=p.get("swing_period", 1.5),
-                         base_step=p.get("base_move", 0.02), base_time=p.get("base_period", 1.5))
         return plan_crawl(robot, gait, scenario.method, scenario.alpha, cycles=cycles)
-    step = SingleStep(stride=p.get("stride", 0.15), step_height=p.get("step_height", 0.07),
-                      swing_time=p.get("swing_period", 2.0))
-    return plan_single_step(robot, step, scenario.method, scenario.alpha)
+    return plan_single_step(robot, gait, scenario.method, scenario.alpha)
 
 
 def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:

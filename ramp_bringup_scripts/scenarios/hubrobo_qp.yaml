@@ -1,8 +1,9 @@
 # hubrobo_qp: LRST with our constrained momentum distribution, up to alpha 1.
 # The asteroid of DESIGN.md: 1e-6 G, contact 4000 N/m and 1 Ns/m, holding force 0.9 N; the
 # periodic crawl gait (hind legs, then front legs), stride 0.08 m, step height 0.04 m, lifts of
-# 0.01 m, 1.5 s a swing and a base move of 0.02 m in 1.5 s between swings: 12 s a cycle, so the
-# 0.40 m goal takes five cycles (60 s).
+# 0.01 m, 1.5 s a swing and a base move of 0.02 m in 1.5 s between swings; the grippers take
+# 0.1 s to open and to close (the planner's grip_time): 12.8 s a cycle (the paper's 12 s plus
+# the grippers), so the 0.40 m goal takes five cycles (64 s).
 scenario: hubrobo_qp
 robot: hubrobo
 method: ramp_qp

@@ -5,8 +5,14 @@ Crawl (the paper's simulation study, DESIGN.md): hind legs then front legs, in t
 lh, rh, lf, rf; each leg phase is a release lift of 0.01 m, the swing and a grasp lowering of
 0.01 m, 1.5 s in all (0.25 s lift, 1.0 s swing, 0.25 s lowering by default: a
 0.01 m minimum-jerk lift in 0.1 s would alone pull about 2.6 N on HubRobo's grippers, more
-than the 0.9 N holding force); between swings the
-base moves 0.02 m in 1.5 s; 4 x (1.5 + 1.5) = 12 s a cycle, 0.08 m advanced per cycle.
+than the 0.9 N holding force); between swings the base moves 0.02 m in 1.5 s; 0.08 m
+advanced per cycle.
+
+Grippers take ``grip_time`` (0.1 s) to open or close: the limb stands still that long after
+its release and after its grasp. Besides being what a real gripper needs, it is what makes a
+command that arrives late harmless: a leg that starts lifting while its gripper still holds
+pulls on the surface at once (4000 N/m contacts). A cycle is 4 x (1.5 + 2 x 0.1 + 1.5) =
+12.8 s, not the paper's 12 s.
 The stride is the swing gripper's displacement along the walking direction; the step height
 is measured from the lifted start of the swing (see swing.py).
 """
@@ -46,6 +52,7 @@ class CrawlGait:
     lift_time: float = 0.25  # each of the lift and the lowering
     base_step: float = 0.02
     base_time: float = 1.5
+    grip_time: float = 0.1  # the gripper opening (closing) before (after) the leg phase
     order: tuple[str, ...] = ("lh", "rh", "lf", "rf")
     direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
 
@@ -57,6 +64,7 @@ class CrawlGait:
         _positive("lift_time", self.lift_time, allow_zero=True)
         _positive("base_step", self.base_step, allow_zero=True)
         _positive("base_time", self.base_time)
+        _positive("grip_time", self.grip_time, allow_zero=True)
         if self.swing_time <= 0:
             raise ValueError(f"leg_phase_time {self.leg_phase_time} s leaves no time for the "
                              f"swing after two lifts of {self.lift_time} s")
@@ -72,7 +80,7 @@ class CrawlGait:
 
     @property
     def cycle_time(self) -> float:
-        return len(self.order) * (self.leg_phase_time + self.base_time)
+        return len(self.order) * (self.leg_phase_time + 2 * self.grip_time + self.base_time)
 
 
 @dataclass(frozen=True)
@@ -83,13 +91,31 @@ class SingleStep:
     stride: float = 0.15
     step_height: float = 0.07
     swing_time: float = 2.0
+    grip_time: float = 0.1  # as CrawlGait's
     direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
 
     def validate(self, limbs) -> "SingleStep":
         _positive("stride", self.stride, allow_zero=True)
         _positive("step_height", self.step_height, allow_zero=True)
         _positive("swing_time", self.swing_time)
+        _positive("grip_time", self.grip_time, allow_zero=True)
         if self.limb not in limbs:
             raise ValueError(f"step limb {self.limb!r} is not one of {tuple(limbs)}")
         unit_direction(self.direction)
         return self
+
+
+# The planner's parameter names (the node's, a scenario's planner section) -> gait fields.
+_CRAWL_FIELDS = {"stride": "stride", "step_height": "step_height", "lift": "lift",
+                 "swing_period": "leg_phase_time", "base_move": "base_step",
+                 "base_period": "base_time", "grip_time": "grip_time"}
+_STEP_FIELDS = {"stride": "stride", "step_height": "step_height",
+                "swing_period": "swing_time", "grip_time": "grip_time"}
+
+
+def gait_for(robot_name: str, params: dict) -> CrawlGait | SingleStep:
+    """The robot's gait (HubRobo's crawl, else the single step) from planner parameters;
+    those not given keep the gait's defaults, those the gait has no use for are ignored."""
+    cls, fields = (CrawlGait, _CRAWL_FIELDS) if robot_name == "hubrobo" else (SingleStep,
+                                                                            _STEP_FIELDS)
+    return cls(**{field: params[key] for key, field in fields.items() if key in params})

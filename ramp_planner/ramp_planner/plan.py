@@ -165,7 +165,16 @@ class PhasePlanner:
         return True
 
     # --- phases -------------------------------------------------------------------------
-    def leg_phase(self, limb, stride_vec, height, lift, lift_time, swing_time):
+    def _stand(self, duration):
+        """Stand still for ``duration`` (a gripper opening or closing)."""
+        zero = {n: np.zeros(3) for n in self.robot.limbs}
+        for _ in range(int(round(duration / self.dt))):
+            self._record(self.q, np.zeros(self.robot.nb), zero)
+            self.t += self.dt
+
+    def leg_phase(self, limb, stride_vec, height, lift, lift_time, swing_time, grip_time=0.0):
+        """Release, stand for grip_time, lift, swing (LRST or the baseline), lower, grasp,
+        stand for grip_time."""
         robot, n_hat = self.robot, robot_normal(self.robot)
         t0 = self.t
         self.commands.append((t0, limb, "release"))
@@ -175,6 +184,7 @@ class PhasePlanner:
         goal = goal_contact + lift * n_hat
         check_footholds(robot, self.q, limb, lifted, goal)  # a clear error up front
         ok = True
+        self._stand(grip_time)
         if lift_time > 0 and lift > 0:
             ok = self._follow(limb, _Line(contact, lifted, lift_time), lift_time)
         info = {"limb": limb, "t0": t0}
@@ -200,6 +210,7 @@ class PhasePlanner:
         if ok:
             self.contacts[limb] = goal_contact
             self.commands.append((self.t, limb, "grasp"))
+            self._stand(grip_time)
         info["t1"] = self.t
         self.swings.append(info)
         self.phases.append({"kind": "leg", **info})
@@ -343,7 +354,7 @@ def plan_crawl(robot: Robot, gait: CrawlGait = CrawlGait(), method: str = "ramp"
     for _ in range(int(cycles)):
         for limb in gait.order:
             ok = p.leg_phase(limb, gait.stride * d, gait.step_height, gait.lift,
-                             gait.lift_time, gait.swing_time)
+                             gait.lift_time, gait.swing_time, gait.grip_time)
             if not ok:
                 break
             k += 1
@@ -364,5 +375,6 @@ def plan_single_step(robot: Robot, step: SingleStep = SingleStep(), method: str 
     step.validate(robot.limbs)
     p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
     d = unit_direction(step.direction)
-    p.leg_phase(step.limb, step.stride * d, step.step_height, 0.0, 0.0, step.swing_time)
+    p.leg_phase(step.limb, step.stride * d, step.step_height, 0.0, 0.0, step.swing_time,
+                step.grip_time)
     return p.finish()

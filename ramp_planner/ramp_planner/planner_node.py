@@ -35,7 +35,7 @@ from std_msgs.msg import Bool, String, UInt8
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from .gait import CrawlGait, SingleStep
+from .gait import gait_for
 from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
@@ -55,6 +55,8 @@ PARAMETERS = (
     float_param("step_height", 0.04, 0.0, 0.2, "swing height above the start, m"),
     float_param("lift", 0.01, 0.0, 0.05, "release lift and grasp lowering (HubRobo), m"),
     float_param("swing_period", 1.5, 0.2, 20.0, "a leg phase (lifts included), s"),
+    float_param("grip_time", 0.1, 0.0, 5.0,
+                "a gripper's opening or closing: the limb stands still that long, s"),
     float_param("base_move", 0.02, 0.0, 0.1, "base move between swings (HubRobo), m"),
     float_param("base_period", 1.5, 0.2, 20.0, "duration of a base move, s"),
     float_param("goal_distance", 0.40, 0.0, 10.0, "walk this far along +x (HubRobo), m"),
@@ -89,13 +91,7 @@ class Planner(Node):
         if method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
         self.robot = load_robot(robot_name)
-        if robot_name == "hubrobo":
-            gait = CrawlGait(stride=get("stride"), step_height=get("step_height"),
-                             lift=get("lift"), leg_phase_time=get("swing_period"),
-                             base_step=get("base_move"), base_time=get("base_period"))
-        else:
-            gait = SingleStep(stride=get("stride"), step_height=get("step_height"),
-                              swing_time=get("swing_period"))
+        gait = gait_for(robot_name, {name: get(name) for name, _, _ in PARAMETERS})
         weights = LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"), get("w_hmean"))
         self.schedule = Schedule(self.robot, gait, method, get("alpha"),
                                  get("goal_distance") if robot_name == "hubrobo" else None,
@@ -277,12 +273,14 @@ class Planner(Node):
         """The rest of the running phase and the next one, timed from now: the joint
         trajectory, the base trajectory and their paths as markers."""
         now = self.now()
+        # stamped with its absolute start, not 0 ("on receipt"): a controller that gets it
+        # late drops what is already past and stays in step with the gripper commands
         times, pos, vel = stitch(self.current, self.following, now)
         self.pub_traj.publish(cv.joint_trajectory(self.current.plan.joint_names, times, pos,
-                                                  vel))
+                                                  vel, start=now))
         t_base, p_base, quat, lin, ang = stitch_base(self.robot, self.current, self.following,
                                                      now)
-        self.pub_base.publish(cv.base_trajectory(t_base, p_base, quat, lin, ang))
+        self.pub_base.publish(cv.base_trajectory(t_base, p_base, quat, lin, ang, start=now))
         markers = MarkerArray()
         markers.markers.append(cv.line_marker("base_path", 0, p_base, PINK, now))
         for i, phase in enumerate(p for p in (self.current, self.following) if p is not None):

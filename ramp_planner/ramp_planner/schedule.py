@@ -112,7 +112,7 @@ class Schedule:
                 lift = getattr(g, "lift", 0.0)
                 lift_time = getattr(g, "lift_time", 0.0)
                 planner.leg_phase(limb, g.stride * self.direction, g.step_height, lift,
-                                  lift_time, g.swing_time)
+                                  lift_time, g.swing_time, g.grip_time)
             else:
                 target = pin.SE3(self.base0.rotation,
                                  self.base0.translation + k * g.base_step * self.direction)
