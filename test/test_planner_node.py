@@ -223,7 +223,9 @@ def test_an_empty_or_nan_wrench_is_survived(probe, tmp_path, hubrobo):
     from geometry_msgs.msg import WrenchStamped
     q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
     with ProcessGroup(tmp_path / "logs") as procs:
-        procs.start("planner", run(PLANNER, "robot:=hubrobo", "wait_for_subscribers:=0"))
+        # the probe takes the trajectory and the events; they are not latched, so the planner
+        # waits for the probe to have matched before its first phase
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "wait_for_subscribers:=1"))
         publish = fake_robot(probe, list(hubrobo.joint_names), q)
         wrench = probe.node.create_publisher(WrenchStamped, topics.gripper_wrench("lf"),
                                              qos.STREAM)
@@ -245,7 +247,7 @@ def test_stale_joint_states_make_it_hold_with_an_error(probe, tmp_path, hubrobo)
     q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
     with ProcessGroup(tmp_path / "logs") as procs:
         procs.start("planner", run(PLANNER, "robot:=hubrobo", "stale_timeout:=0.5",
-                                   "wait_for_subscribers:=0"))
+                                   "wait_for_subscribers:=1"))  # the probe
         publish = fake_robot(probe, list(hubrobo.joint_names), q)
 
         def planned():  # a live robot first: the planner plans, with its planning time

@@ -163,16 +163,24 @@ def test_a_planner_can_be_fed_a_replayed_run(run_dir, tmp_path):
     import time
 
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
+    from trajectory_msgs.msg import JointTrajectory
 
     from ramp_bringup_scripts.processes import ProcessGroup
     from ramp_msgs_py import qos
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node("replay_probe", context=context)
-    seen = []
+    seen, said, clock = [], [], []
     node.create_subscription(String, "ramp/events", lambda m: seen.append(json.loads(m.data)),
                              qos.EVENTS)
+    node.create_subscription(DiagnosticArray, "diagnostics",
+                             lambda m: said.append(m.status[0].message), qos.STREAM)
+    node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec), qos.STREAM)
+    node.create_subscription(JointTrajectory, "joint_trajectory_controller/joint_trajectory",
+                             lambda m: None, qos.COMMAND)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     try:
@@ -180,7 +188,10 @@ def test_a_planner_can_be_fed_a_replayed_run(run_dir, tmp_path):
             procs.start("planner", [sys.executable, str(ros2_run_path("ramp_planner", "planner")),
                                     "--ros-args", "-p", "robot:=dual_arm", "-p", "method:=bl",
                                     "-p", "use_sim_time:=true",
-                                    "-p", "wait_for_subscribers:=0"])  # no simulator here
+                                    # this probe takes the events and the trajectory
+                                    # (no simulator here): the events are not latched, so
+                                    # the planner must wait for the probe to have matched
+                                    "-p", "wait_for_subscribers:=1"])
             procs.start("replay", [sys.executable,
                                    str(ros2_run_path("ramp_bringup_scripts", "replay")),
                                    str(run_dir / "bag"), "--wait", "30", "--topics",
@@ -188,8 +199,8 @@ def test_a_planner_can_be_fed_a_replayed_run(run_dir, tmp_path):
                                    "/grippers/swing/state"])
             deadline = time.monotonic() + 120
             while not any(e["kind"] == "phase_start" for e in seen):
-                assert time.monotonic() < deadline, (seen, [p.read_text()[-1500:] for p in
-                                                            (tmp_path / "logs").iterdir()])
+                assert time.monotonic() < deadline, (seen, said[-3:], len(clock), [
+                    p.read_text()[-1500:] for p in (tmp_path / "logs").iterdir()])
                 executor.spin_once(timeout_sec=0.05)
     finally:
         executor.shutdown()

@@ -53,10 +53,13 @@ class Replayer(Node):
         self.published = 0
 
     def wait_for_subscribers(self, timeout: float) -> None:
-        """Give late joiners a moment: wait until every topic has a subscriber, or timeout."""
+        """Give late joiners a moment: wait until every topic, /clock included, has a
+        subscriber, or timeout. /clock too: a sim-time node whose clock subscription matches
+        after the replay has ended never ticks, whatever else it got."""
         deadline = time.monotonic() + timeout
+        publishers = [*self.publishers_.values(), self.clock_pub]
         while time.monotonic() < deadline:
-            if all(p.get_subscription_count() > 0 for p in self.publishers_.values()):
+            if all(p.get_subscription_count() > 0 for p in publishers):
                 return
             time.sleep(0.01)
 
