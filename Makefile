@@ -45,5 +45,11 @@ test: setup
 bench: setup
 	$(VENV)/bin/python -m ramp_bringup_scripts.bench
 
+# Every scenario of DESIGN.md through run_scenario (two at a time, each on its own DDS
+# domain), then the comparison report: runs/paper/report/report.md and its figures.
+paper: setup
+	rm -rf runs/paper
+	$(VENV)/lib/ramp_bringup_scripts/paper --out runs/paper
+
 clean:
 	rm -rf $(VENV) runs $(addsuffix /build,$(PACKAGES))

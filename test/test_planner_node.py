@@ -286,9 +286,9 @@ def test_a_tension_past_the_safety_fraction_slows_the_swing(probe, tmp_path):
     start = next(e for e in probe.events if e["kind"] == "phase_start")
     slow = next(e for e in probe.events if e["kind"] == "slowdown")
     goal = next(e for e in probe.events if e["kind"] == "goal_reached")
-    # the rest of the swing took `slowdown` times as long: the step ends that much later
+    # the rest of the swing took `slowdown` times as long, less half the easing-in's stretch
     assert start["t0"] < slow["t"] < start["t0"] + 2.0
-    stretched_end = slow["t"] + 1.5 * slow["rest_s"]
+    stretched_end = slow["t"] + 1.5 * slow["rest_s"] - 0.5 * slow["blend_s"] / 2
     assert stretched_end - 0.05 <= goal["t"] <= stretched_end + 0.5  # (the loop's latency)
     assert goal["t"] - start["t0"] > 2.0 + 0.4 * slow["rest_s"]
 

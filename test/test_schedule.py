@@ -119,3 +119,28 @@ def test_stitched_base_motion_follows_the_same_samples(hubrobo, crawl_phases):
     moving = np.flatnonzero(now + times > following.t0 + 0.1)[:-2]
     fd = (pos[moving + 1] - pos[moving - 1]) / (times[moving + 1] - times[moving - 1])[:, None]
     assert np.allclose(lin[moving], fd, atol=2e-4)
+
+
+def test_a_slowdown_eases_in_and_keeps_the_path(hubrobo, crawl_phases):
+    from ramp_planner.schedule import slow_rest, slowed_time
+    plan = crawl_phases[0].plan  # a swing
+    cut, factor, blend = plan.t[0] + 0.6, 2.0, 0.2
+    slowed = slow_rest(plan, cut, factor, blend)
+    assert np.array_equal(slowed.q, plan.q)  # the same samples of the same path
+    before = plan.t <= cut
+    assert np.array_equal(slowed.t[before], plan.t[before])
+    assert np.array_equal(slowed.v[before], plan.v[before])
+    assert np.all(np.diff(slowed.t) > 0)
+    rest = plan.t[-1] - cut
+    assert slowed.t[-1] - cut == pytest.approx(factor * rest - (factor - 1) * blend / 2)
+    # the slowed velocities are the derivative of the slowed motion (central differences),
+    # and they change smoothly: no step at the cut
+    qd = np.array([pin.difference(hubrobo.model, plan.q[k - 1], plan.q[k + 1])
+                   for k in range(1, len(plan.t) - 1)])
+    dt = (slowed.t[2:] - slowed.t[:-2])[:, None]
+    assert np.allclose(qd / dt, slowed.v[1:-1], atol=0.02 * np.abs(plan.v).max())
+    jump = np.abs(np.diff(slowed.v, axis=0)).max()
+    assert jump <= 1.01 * np.abs(np.diff(plan.v, axis=0)).max()
+    with pytest.raises(ValueError, match="factor"):
+        slowed_time(plan.t, cut, 0.5, blend)
+

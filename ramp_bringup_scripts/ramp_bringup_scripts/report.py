@@ -189,12 +189,18 @@ def _fmt(x, digits=3):
 
 
 def quadruped_table(summaries: list[dict], holding_force: float | None) -> str:
+    # the tension is that of the published wrench samples; a detachment's own pull (the
+    # simulator's, at its physics rate) goes with the detachment
     rows = ["| scenario | method | alpha | outcome | distance [m] | max tension [N] | "
-            "tension / holding | first detachment | min manipulability |",
+            "tension / holding | first detachment (its pull) | min manipulability |",
             "|---|---|---|---|---|---|---|---|---|"]
     for s in summaries:
         det = s.get("detachments") or []
-        first = f"{det[0]['limb']} at {det[0]['t']:.2f} s" if det else "none"
+        first = "none"
+        if det:
+            pull = det[0].get("pull_N")
+            first = f"{det[0]['limb']} at {det[0]['t']:.2f} s" + (
+                f" ({pull:.3f} N)" if isinstance(pull, (int, float)) else "")
         ratio = s["max_pull_N"] / holding_force if holding_force else None
         rows.append(f"| {s['scenario']} | {s['method']} | {_fmt(s['alpha'])} | {s['outcome']} | "
                     f"{s['distance_advanced_m']:.3f} | {s['max_pull_N']:.3f} | {_fmt(ratio)} | "

@@ -8,7 +8,7 @@ scenario: hubrobo_bl
 robot: hubrobo
 method: bl
 alpha: 0.0
-timeout_s: 80.0
+timeout_s: 130.0  # about twice the gait: late plans shift the phases later
 planner:
   gait: crawl
   stride: 0.08

@@ -15,6 +15,7 @@ diagnostic. The node only converts messages and keeps time; the planning is the 
 """
 from __future__ import annotations
 
+import dataclasses
 import sys
 import threading
 import time
@@ -40,9 +41,10 @@ from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
 from .robots import SPECS, load_robot
-from .schedule import Schedule, start_of_next, stitch, stitch_base
+from .schedule import Schedule, slow_rest, slowed_time, start_of_next, stitch, stitch_base
 from .state import configuration
 
+SLOWDOWN_BLEND = 0.2  # s of plan time over which a slowdown eases in (schedule.slowed_time)
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
 # swing paths blue and the base path pink, as in the paper's figures; reactions red
 BLUE, PINK, RED = (0.1, 0.3, 1.0, 1.0), (1.0, 0.4, 0.7, 1.0), (1.0, 0.1, 0.1, 1.0)
@@ -322,23 +324,21 @@ class Planner(Node):
         cur = self.current
         t1_before = cur.t1
         rest = t1_before - now
-        plan = cur.plan
-        t = plan.t - plan.t[0]
-        cut = now - cur.t0
-        stretched = np.where(t > cut, cut + (t - cut) * self.slowdown, t)
-        scale = np.where(t > cut, 1.0 / self.slowdown, 1.0)
-        plan.t = plan.t[0] + stretched
-        plan.v = plan.v * scale[:, None]
+        offset = cur.plan.t[0] - cur.t0  # absolute time -> the plan's time
+        cut = now + offset
+        blend = min(SLOWDOWN_BLEND, rest)
+        self.current = dataclasses.replace(cur, plan=slow_rest(cur.plan, cut, self.slowdown,
+                                                               blend))
         # commands of the running phase stretch with it; the next phase is planned again,
         # from the state the slower motion leaves (its commands go with it)
-        self.commands = [(now + (tc - now) * self.slowdown if now < tc <= t1_before + 1e-9
-                          else tc, limb, what) for tc, limb, what in self.commands
-                         if tc <= t1_before + 1e-9]
+        self.commands = [(float(slowed_time(tc + offset, cut, self.slowdown, blend)) - offset
+                          if now < tc <= t1_before + 1e-9 else tc, limb, what)
+                         for tc, limb, what in self.commands if tc <= t1_before + 1e-9]
         if self.following is not None:
             self.schedule.next_index = self.following.index
             self.following = None
         self._event("slowdown", phase=cur.index, factor=self.slowdown,
-                    rest_s=round(rest, 6))
+                    rest_s=round(rest, 6), blend_s=round(blend, 6))
         self._publish()
 
     def _hold(self, reason: str, kind: str) -> None:

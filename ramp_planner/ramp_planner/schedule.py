@@ -186,3 +186,29 @@ def stitch_base(robot: Robot, current: Phase | None, following: Phase | None, no
     twist[:, robot.rows] = np.array([ph.plan.xdot_b[k] for _, ph, k in rows])
     twist[-1] = 0.0
     return times, pos, quat, twist[:, :3], twist[:, 3:]
+
+
+def slowed_time(t, cut: float, factor: float, blend: float) -> np.ndarray:
+    """The times ``t`` (plan time) of a motion slowed by ``factor`` after ``cut``, the rate
+    easing in over ``blend`` s of plan time: dt'/dt = 1 + (factor - 1) S((t - cut) / blend)
+    with S the cubic smoothstep, so that velocities (scaled by dt/dt') stay continuous; a
+    step change of speed would itself jerk the reactions up. Times up to ``cut`` are kept."""
+    t = np.asarray(t, dtype=float)
+    if not (np.isfinite(factor) and factor >= 1.0):
+        raise ValueError(f"slowdown factor must be >= 1, got {factor}")
+    if not (np.isfinite(blend) and blend > 0):
+        raise ValueError(f"blend must be positive, got {blend}")
+    x = np.clip((t - cut) / blend, 0.0, 1.0)
+    extra = (factor - 1.0) * (blend * (x ** 3 - x ** 4 / 2) + np.maximum(t - cut - blend, 0.0))
+    return t + extra
+
+
+def slow_rest(plan: Plan, cut: float, factor: float, blend: float = 0.2) -> Plan:
+    """``plan`` slowed by ``factor`` after plan time ``cut`` (slowed_time): the same path,
+    its samples later, its velocities lower by the local rate (a copy)."""
+    t_new = slowed_time(plan.t, cut, factor, blend)
+    x = np.clip((plan.t - cut) / blend, 0.0, 1.0)
+    rate = 1.0 + (factor - 1.0) * (3 * x ** 2 - 2 * x ** 3)  # dt'/dt at the samples
+    out = Plan(**{**plan.__dict__, "t": t_new, "v": plan.v / rate[:, None],
+                  "xdot_b": plan.xdot_b / rate[:, None]})
+    return out

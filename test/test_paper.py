@@ -1,0 +1,47 @@
+"""make paper's runner: scenarios side by side, each on its own DDS domain, then the report."""
+import json
+import subprocess
+
+import pytest
+
+from ramp_bringup_scripts.paper import MAX_DOMAIN_ID, domain_ids, longest_first
+from ramp_bringup_scripts.rundata import load_run
+from test_workspace import ros2_run_path
+
+
+def test_domain_ids_avoid_the_callers_and_wrap():
+    assert domain_ids(7, 3) == [8, 9, 10]
+    assert domain_ids(MAX_DOMAIN_ID, 2) == [0, 1]
+    with pytest.raises(ValueError, match="at most"):
+        domain_ids(0, MAX_DOMAIN_ID + 1)
+
+
+def test_longest_scenarios_go_first():
+    order = longest_first(["dual_arm_bl", "hubrobo_pmd", "dual_arm_qp"])
+    assert order[0] == "hubrobo_pmd"
+
+
+def test_two_runs_side_by_side_stay_apart(tmp_path):
+    out = tmp_path / "paper"
+    names = ["dual_arm_bl", "dual_arm_lrst"]
+    res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "paper")), "--out",
+                          str(out), "--jobs", "2", "--scenarios", *names],
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert all(f"{n}: started" in res.stdout for n in names)  # progress on the console
+    paper = json.loads((out / "paper.json").read_text())
+    assert set(paper["runs"]) == set(names)
+    report = (out / "report" / "report.md").read_text()
+    assert all(f"| {n} |" in report for n in names)
+    for name in names:
+        run = load_run(out / name / "bag")
+        assert run.identity["scenario"] == name
+        # one planner's events only: the other run's went out on another domain
+        firsts = [e for e in run.events if e["kind"] == "phase_start" and e["phase"] == 0]
+        assert len(firsts) == 1, run.events
+        assert paper["runs"][name]["outcome"] == "success"
+    # an output folder that holds runs already is refused, nothing is overwritten
+    again = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "paper")), "--out",
+                            str(out), "--scenarios", "dual_arm_bl"],
+                           capture_output=True, text=True, timeout=120)
+    assert again.returncode == 2 and "not empty" in again.stderr
