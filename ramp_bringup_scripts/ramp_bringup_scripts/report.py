@@ -229,14 +229,16 @@ def fixed_limb_histories(runs: dict[str, RunData], path: Path) -> None:
     for name, run in runs.items():
         color = CASE_COLORS.get(case_of(name))
         f, m = run.force["fixed"], run.moment["fixed"]
-        axes[0].plot(f.t - f.t[0] if f.t.size else f.t, np.linalg.norm(f.values, axis=1),
-                     color=color, label=name)
-        axes[1].plot(m.t - m.t[0] if m.t.size else m.t, np.linalg.norm(m.values, axis=1),
-                     color=color, label=name)
+        # every case from the start of its step (start-up takes each run its own time)
+        start = next((float(e["t0"]) for e in run.events
+                      if e["kind"] == "phase_start" and "t0" in e),
+                     float(f.t[0]) if f.t.size else 0.0)
+        axes[0].plot(f.t - start, np.linalg.norm(f.values, axis=1), color=color, label=name)
+        axes[1].plot(m.t - start, np.linalg.norm(m.values, axis=1), color=color, label=name)
     axes[0].set_ylabel("|force| at the fixed limb [N]")
     axes[1].set_ylabel("|moment| at the fixed limb [N m]")
     for ax in axes:
-        ax.set_xlabel("time [s]")
+        ax.set_xlabel("time from the step's start [s]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
