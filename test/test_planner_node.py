@@ -182,7 +182,8 @@ def test_bad_joint_states_give_a_diagnostic_and_no_command(probe, tmp_path, hubr
 
 @pytest.mark.parametrize("param,message", [
     ("alpha:=1.5", "alpha"), ("method:=fast", "method must be one of"),
-    ("robot:=spider", "robot must be one of"),
+    ("robot:=spider", "robot must be one of"), ("manipulability_floor:=-0.1",
+                                                 "manipulability_floor"),
 ])
 def test_bad_parameters_stop_the_planner_with_a_message(tmp_path, param, message):
     import subprocess

@@ -66,6 +66,8 @@ PARAMETERS = (
     float_param("w_moment", 1.0, 0.0, 1e4, "LRST weight of max|dL_ang/dt|"),
     float_param("w_hmax", 15.0, 0.0, 1e4, "LRST weight of |h - max z|"),
     float_param("w_hmean", 15.0, 0.0, 1e4, "LRST weight of |h - mean z|"),
+    float_param("manipulability_floor", 0.0, 0.0, 1.0,
+                "ramp_qp keeps every limb's manipulability above this (0: no floor)"),
     float_param("holding_force", 0.9, 1e-6, 1e4, "the grippers' holding force, N"),
     float_param("safety_fraction", 0.7, 0.05, 1.0,
                 "slow down when a support tension passes this fraction of the holding force"),
@@ -97,7 +99,7 @@ class Planner(Node):
         weights = LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"), get("w_hmean"))
         self.schedule = Schedule(self.robot, gait, method, get("alpha"),
                                  get("goal_distance") if robot_name == "hubrobo" else None,
-                                 weights)
+                                 weights, manipulability_floor=get("manipulability_floor"))
         self.monitor = ReactionMonitor(get("holding_force"), get("safety_fraction"),
                                        self.robot.surface_normal)
         self.slowdown, self.stale_timeout = get("slowdown"), get("stale_timeout")
