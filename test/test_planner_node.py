@@ -2,6 +2,7 @@
 they complete a crawl-gait cycle on HubRobo, every trajectory is one a
 joint_trajectory_controller accepts; bad inputs and parameters give a diagnostic, no crash."""
 import json
+import math
 import sys
 import time
 
@@ -37,8 +38,10 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.events, self.trajectories, self.diag = [], [], {}
-        self.base, self.markers = [], []
+        self.base, self.markers, self.odom = [], [], None
         n = self.node
+        n.create_subscription(Odometry, topics.ODOM, lambda m: setattr(self, "odom", m),
+                              qos.STREAM)
         n.create_subscription(String, topics.EVENTS,
                               lambda m: self.events.append(json.loads(m.data)), qos.EVENTS)
         n.create_subscription(JointTrajectory, topics.JOINT_TRAJECTORY,
@@ -119,6 +122,10 @@ def test_planner_and_sim_bridge_complete_a_crawl_cycle(probe, tmp_path, hubrobo)
     assert all(e["lrst_solve_ms"] > 0 for e in starts if e["what"] == "leg")
     goal = next(e for e in probe.events if e["kind"] == "goal_reached")
     assert goal["distance_m"] == pytest.approx(0.08, abs=0.01)  # four base moves of 0.02 m
+    # each base move ends at the nominal pose, level again however MD turned the base in the
+    # swings: only if every phase is planned from where the last one really leaves the base
+    o = probe.odom.pose.pose.orientation
+    assert math.degrees(2 * math.acos(min(1.0, abs(o.w)))) < 2.0
     joints = list(robot_joint_names("hubrobo"))
     limb_q = {n: i for lb in hubrobo.limbs.values() for n, i in zip(lb.joint_names, lb.q_idx)}
     lower = np.array([hubrobo.model.lowerPositionLimit[limb_q[n]] for n in joints])
@@ -175,7 +182,8 @@ def test_bad_joint_states_give_a_diagnostic_and_no_command(probe, tmp_path, hubr
 
 @pytest.mark.parametrize("param,message", [
     ("alpha:=1.5", "alpha"), ("method:=fast", "method must be one of"),
-    ("robot:=spider", "robot must be one of"),
+    ("robot:=spider", "robot must be one of"), ("manipulability_floor:=-0.1",
+                                                 "manipulability_floor"),
 ])
 def test_bad_parameters_stop_the_planner_with_a_message(tmp_path, param, message):
     import subprocess
@@ -216,7 +224,9 @@ def test_an_empty_or_nan_wrench_is_survived(probe, tmp_path, hubrobo):
     from geometry_msgs.msg import WrenchStamped
     q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
     with ProcessGroup(tmp_path / "logs") as procs:
-        procs.start("planner", run(PLANNER, "robot:=hubrobo", "wait_for_subscribers:=0"))
+        # the probe takes the trajectory and the events; they are not latched, so the planner
+        # waits for the probe to have matched before its first phase
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "wait_for_subscribers:=1"))
         publish = fake_robot(probe, list(hubrobo.joint_names), q)
         wrench = probe.node.create_publisher(WrenchStamped, topics.gripper_wrench("lf"),
                                              qos.STREAM)
@@ -238,7 +248,7 @@ def test_stale_joint_states_make_it_hold_with_an_error(probe, tmp_path, hubrobo)
     q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
     with ProcessGroup(tmp_path / "logs") as procs:
         procs.start("planner", run(PLANNER, "robot:=hubrobo", "stale_timeout:=0.5",
-                                   "wait_for_subscribers:=0"))
+                                   "wait_for_subscribers:=1"))  # the probe
         publish = fake_robot(probe, list(hubrobo.joint_names), q)
 
         def planned():  # a live robot first: the planner plans, with its planning time
@@ -277,9 +287,9 @@ def test_a_tension_past_the_safety_fraction_slows_the_swing(probe, tmp_path):
     start = next(e for e in probe.events if e["kind"] == "phase_start")
     slow = next(e for e in probe.events if e["kind"] == "slowdown")
     goal = next(e for e in probe.events if e["kind"] == "goal_reached")
-    # the rest of the swing took `slowdown` times as long: the step ends that much later
+    # the rest of the swing took `slowdown` times as long, less half the easing-in's stretch
     assert start["t0"] < slow["t"] < start["t0"] + 2.0
-    stretched_end = slow["t"] + 1.5 * slow["rest_s"]
+    stretched_end = slow["t"] + 1.5 * slow["rest_s"] - 0.5 * slow["blend_s"] / 2
     assert stretched_end - 0.05 <= goal["t"] <= stretched_end + 0.5  # (the loop's latency)
     assert goal["t"] - start["t0"] > 2.0 + 0.4 * slow["rest_s"]
 

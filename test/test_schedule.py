@@ -7,7 +7,7 @@ import pytest
 from ramp_planner import kinematics as K
 from ramp_planner.gait import CrawlGait, SingleStep
 from ramp_planner.plan import plan_crawl
-from ramp_planner.schedule import Schedule, joints_at_end, stitch
+from ramp_planner.schedule import Schedule, start_of_next, stitch
 
 
 @pytest.fixture(scope="module")
@@ -64,13 +64,31 @@ def test_a_late_phase_is_shifted_not_squeezed(crawl_phases):
     assert np.max(np.diff(times)) == pytest.approx(2.0, abs=1e-9)  # a hold, then the phase
 
 
-def test_the_next_phase_starts_from_the_measured_base(hubrobo, crawl_phases):
+def test_the_next_phase_starts_where_the_running_one_leaves_the_robot(hubrobo, crawl_phases):
+    swing = crawl_phases[0]  # momentum distribution moves and rotates the base in a swing
+    plan = swing.plan
+    k = 40
+    now = swing.t0 + plan.t[k] - plan.t[0]
+    moved = hubrobo.base_placement(plan.q[k]).actInv(hubrobo.base_placement(plan.q[-1]))
+    assert np.linalg.norm(pin.log6(moved).vector) > 1e-3  # the base still has a way to go
+    # measured where the plan says: the prediction is the plan's end
+    q = start_of_next(hubrobo, swing, plan.q[k], now)
+    assert np.allclose(pin.difference(hubrobo.model, q, plan.q[-1]), 0.0, atol=1e-9)
+    # the whole robot displaced by D: the end is displaced by D, the joints are the plan's
+    D = pin.SE3(pin.exp3(np.array([0.01, -0.02, 0.05])), np.array([0.003, -0.002, 0.002]))
+    q_measured = hubrobo.with_base(plan.q[k], D * hubrobo.base_placement(plan.q[k]))
+    q = start_of_next(hubrobo, swing, q_measured, now)
+    expected = hubrobo.with_base(plan.q[-1], D * hubrobo.base_placement(plan.q[-1]))
+    assert np.allclose(pin.difference(hubrobo.model, q, expected), 0.0, atol=1e-9)
+    # so the next plan's contacts are where the displaced robot's grippers end up
+    grippers = K.gripper_tasks(hubrobo, expected)
+    for limb, p in K.gripper_tasks(hubrobo, q).items():
+        assert np.allclose(p, grippers[limb], atol=1e-9)
+
+
+def test_the_first_phase_keeps_the_measured_grippers(hubrobo):
     q_measured = hubrobo.with_base(hubrobo.stance_q(), pin.SE3(pin.exp3(np.array(
         [0.0, 0.0, 0.05])), np.array([0.003, -0.002, 0.112])))
-    q = joints_at_end(hubrobo, crawl_phases[0], q_measured)
-    assert np.allclose(q[:7], q_measured[:7])
-    for limb in hubrobo.limbs.values():
-        assert np.allclose(q[limb.q_idx], crawl_phases[0].plan.q[-1][limb.q_idx])
     schedule = Schedule(hubrobo, CrawlGait(), "bl", 0.0, goal_distance=0.08)
     phase = schedule.plan_next(q_measured, 0.0)  # the grippers stay where they are measured
     supports = [n for n in hubrobo.limb_names if n != phase.limb]
@@ -101,3 +119,28 @@ def test_stitched_base_motion_follows_the_same_samples(hubrobo, crawl_phases):
     moving = np.flatnonzero(now + times > following.t0 + 0.1)[:-2]
     fd = (pos[moving + 1] - pos[moving - 1]) / (times[moving + 1] - times[moving - 1])[:, None]
     assert np.allclose(lin[moving], fd, atol=2e-4)
+
+
+def test_a_slowdown_eases_in_and_keeps_the_path(hubrobo, crawl_phases):
+    from ramp_planner.schedule import slow_rest, slowed_time
+    plan = crawl_phases[0].plan  # a swing
+    cut, factor, blend = plan.t[0] + 0.6, 2.0, 0.2
+    slowed = slow_rest(plan, cut, factor, blend)
+    assert np.array_equal(slowed.q, plan.q)  # the same samples of the same path
+    before = plan.t <= cut
+    assert np.array_equal(slowed.t[before], plan.t[before])
+    assert np.array_equal(slowed.v[before], plan.v[before])
+    assert np.all(np.diff(slowed.t) > 0)
+    rest = plan.t[-1] - cut
+    assert slowed.t[-1] - cut == pytest.approx(factor * rest - (factor - 1) * blend / 2)
+    # the slowed velocities are the derivative of the slowed motion (central differences),
+    # and they change smoothly: no step at the cut
+    qd = np.array([pin.difference(hubrobo.model, plan.q[k - 1], plan.q[k + 1])
+                   for k in range(1, len(plan.t) - 1)])
+    dt = (slowed.t[2:] - slowed.t[:-2])[:, None]
+    assert np.allclose(qd / dt, slowed.v[1:-1], atol=0.02 * np.abs(plan.v).max())
+    jump = np.abs(np.diff(slowed.v, axis=0)).max()
+    assert jump <= 1.01 * np.abs(np.diff(plan.v, axis=0)).max()
+    with pytest.raises(ValueError, match="factor"):
+        slowed_time(plan.t, cut, 0.5, blend)
+

@@ -189,12 +189,18 @@ def _fmt(x, digits=3):
 
 
 def quadruped_table(summaries: list[dict], holding_force: float | None) -> str:
+    # the tension is that of the published wrench samples; a detachment's own pull (the
+    # simulator's, at its physics rate) goes with the detachment
     rows = ["| scenario | method | alpha | outcome | distance [m] | max tension [N] | "
-            "tension / holding | first detachment | min manipulability |",
+            "tension / holding | first detachment (its pull) | min manipulability |",
             "|---|---|---|---|---|---|---|---|---|"]
     for s in summaries:
         det = s.get("detachments") or []
-        first = f"{det[0]['limb']} at {det[0]['t']:.2f} s" if det else "none"
+        first = "none"
+        if det:
+            pull = det[0].get("pull_N")
+            first = f"{det[0]['limb']} at {det[0]['t']:.2f} s" + (
+                f" ({pull:.3f} N)" if isinstance(pull, (int, float)) else "")
         ratio = s["max_pull_N"] / holding_force if holding_force else None
         rows.append(f"| {s['scenario']} | {s['method']} | {_fmt(s['alpha'])} | {s['outcome']} | "
                     f"{s['distance_advanced_m']:.3f} | {s['max_pull_N']:.3f} | {_fmt(ratio)} | "
@@ -223,14 +229,16 @@ def fixed_limb_histories(runs: dict[str, RunData], path: Path) -> None:
     for name, run in runs.items():
         color = CASE_COLORS.get(case_of(name))
         f, m = run.force["fixed"], run.moment["fixed"]
-        axes[0].plot(f.t - f.t[0] if f.t.size else f.t, np.linalg.norm(f.values, axis=1),
-                     color=color, label=name)
-        axes[1].plot(m.t - m.t[0] if m.t.size else m.t, np.linalg.norm(m.values, axis=1),
-                     color=color, label=name)
+        # every case from the start of its step (start-up takes each run its own time)
+        start = next((float(e["t0"]) for e in run.events
+                      if e["kind"] == "phase_start" and "t0" in e),
+                     float(f.t[0]) if f.t.size else 0.0)
+        axes[0].plot(f.t - start, np.linalg.norm(f.values, axis=1), color=color, label=name)
+        axes[1].plot(m.t - start, np.linalg.norm(m.values, axis=1), color=color, label=name)
     axes[0].set_ylabel("|force| at the fixed limb [N]")
     axes[1].set_ylabel("|moment| at the fixed limb [N m]")
     for ax in axes:
-        ax.set_xlabel("time [s]")
+        ax.set_xlabel("time from the step's start [s]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()

@@ -4,7 +4,8 @@ through joint_trajectory_controller/joint_trajectory and the gripper commands.
     ros2 run ramp_planner planner --ros-args -p robot:=hubrobo -p method:=ramp -p alpha:=0.5
 
 It waits for joint_states, odom and every gripper's state; then, phase by phase (schedule.py),
-it plans from the measured base with the joints where the running phase ends, and publishes
+it plans from where the running phase will leave the robot (its joints' end, the measured base
+moved as the phase still plans to move it), and publishes
 the rest of the running phase joined to the next one, before it is due. Gripper commands go
 out at their times. Reaction-aware: when a support gripper's tension passes
 ``safety_fraction`` of ``holding_force`` it slows the rest of the running phase (``slowdown``);
@@ -14,6 +15,7 @@ diagnostic. The node only converts messages and keeps time; the planning is the 
 """
 from __future__ import annotations
 
+import dataclasses
 import sys
 import threading
 import time
@@ -34,14 +36,15 @@ from std_msgs.msg import Bool, String, UInt8
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from .gait import CrawlGait, SingleStep
+from .gait import gait_for
 from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
 from .robots import SPECS, load_robot
-from .schedule import Schedule, joints_at_end, stitch, stitch_base
+from .schedule import Schedule, slow_rest, slowed_time, start_of_next, stitch, stitch_base
 from .state import configuration
 
+SLOWDOWN_BLEND = 0.2  # s of plan time over which a slowdown eases in (schedule.slowed_time)
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
 # swing paths blue and the base path pink, as in the paper's figures; reactions red
 BLUE, PINK, RED = (0.1, 0.3, 1.0, 1.0), (1.0, 0.4, 0.7, 1.0), (1.0, 0.1, 0.1, 1.0)
@@ -54,6 +57,8 @@ PARAMETERS = (
     float_param("step_height", 0.04, 0.0, 0.2, "swing height above the start, m"),
     float_param("lift", 0.01, 0.0, 0.05, "release lift and grasp lowering (HubRobo), m"),
     float_param("swing_period", 1.5, 0.2, 20.0, "a leg phase (lifts included), s"),
+    float_param("grip_time", 0.1, 0.0, 5.0,
+                "a gripper's opening or closing: the limb stands still that long, s"),
     float_param("base_move", 0.02, 0.0, 0.1, "base move between swings (HubRobo), m"),
     float_param("base_period", 1.5, 0.2, 20.0, "duration of a base move, s"),
     float_param("goal_distance", 0.40, 0.0, 10.0, "walk this far along +x (HubRobo), m"),
@@ -61,6 +66,8 @@ PARAMETERS = (
     float_param("w_moment", 1.0, 0.0, 1e4, "LRST weight of max|dL_ang/dt|"),
     float_param("w_hmax", 15.0, 0.0, 1e4, "LRST weight of |h - max z|"),
     float_param("w_hmean", 15.0, 0.0, 1e4, "LRST weight of |h - mean z|"),
+    float_param("manipulability_floor", 0.0, 0.0, 1.0,
+                "ramp_qp keeps every limb's manipulability above this (0: no floor)"),
     float_param("holding_force", 0.9, 1e-6, 1e4, "the grippers' holding force, N"),
     float_param("safety_fraction", 0.7, 0.05, 1.0,
                 "slow down when a support tension passes this fraction of the holding force"),
@@ -88,17 +95,11 @@ class Planner(Node):
         if method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
         self.robot = load_robot(robot_name)
-        if robot_name == "hubrobo":
-            gait = CrawlGait(stride=get("stride"), step_height=get("step_height"),
-                             lift=get("lift"), leg_phase_time=get("swing_period"),
-                             base_step=get("base_move"), base_time=get("base_period"))
-        else:
-            gait = SingleStep(stride=get("stride"), step_height=get("step_height"),
-                              swing_time=get("swing_period"))
+        gait = gait_for(robot_name, {name: get(name) for name, _, _ in PARAMETERS})
         weights = LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"), get("w_hmean"))
         self.schedule = Schedule(self.robot, gait, method, get("alpha"),
                                  get("goal_distance") if robot_name == "hubrobo" else None,
-                                 weights)
+                                 weights, manipulability_floor=get("manipulability_floor"))
         self.monitor = ReactionMonitor(get("holding_force"), get("safety_fraction"),
                                        self.robot.surface_normal)
         self.slowdown, self.stale_timeout = get("slowdown"), get("stale_timeout")
@@ -142,6 +143,7 @@ class Planner(Node):
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._q_latest = None
+        self._measured = (None, 0.0)  # (q, the node's time of it), stored as one reference
         self._worker = threading.Thread(target=self._planning_loop, name="planning",
                                         daemon=True)
         self._worker.start()
@@ -199,6 +201,7 @@ class Planner(Node):
             if self._watch_reactions(now):
                 return
         self._q_latest = q
+        self._measured = (q, now)
         with self._lock:
             if self.current is None or (self.following is None and not self.schedule.done):
                 self._wake.set()  # the planning thread has work
@@ -214,20 +217,20 @@ class Planner(Node):
 
     def _planning_loop(self) -> None:
         """Plan the first phase from the measured state, then each next one from the measured
-        base with the joints where the running phase ends; place and publish it."""
+        state predicted where the running phase ends (schedule.start_of_next); place and
+        publish it."""
         while not self._stop.is_set():
             self._wake.wait(timeout=0.5)
             self._wake.clear()
             if self._stop.is_set() or self.mode in ("holding", "done"):
                 continue
-            q = self._q_latest
+            q, stamp = self._measured
             with self._lock:
                 first = self.current is None
                 need = first or (self.following is None and not self.schedule.done)
-                start = q if first else (joints_at_end(self.robot, self.current, q)
-                                         if need else None)
-            if not need or q is None:
-                continue
+                if not need or q is None:
+                    continue
+                start = q if first else start_of_next(self.robot, self.current, q, stamp)
             if first and min(self.pub_traj.get_subscription_count(),
                              self.pub_events.get_subscription_count()) < self.wait_for_subscribers:
                 self.problem = (f"waiting for {self.wait_for_subscribers} subscribers of the "
@@ -274,12 +277,14 @@ class Planner(Node):
         """The rest of the running phase and the next one, timed from now: the joint
         trajectory, the base trajectory and their paths as markers."""
         now = self.now()
+        # stamped with its absolute start, not 0 ("on receipt"): a controller that gets it
+        # late drops what is already past and stays in step with the gripper commands
         times, pos, vel = stitch(self.current, self.following, now)
         self.pub_traj.publish(cv.joint_trajectory(self.current.plan.joint_names, times, pos,
-                                                  vel))
+                                                  vel, start=now))
         t_base, p_base, quat, lin, ang = stitch_base(self.robot, self.current, self.following,
                                                      now)
-        self.pub_base.publish(cv.base_trajectory(t_base, p_base, quat, lin, ang))
+        self.pub_base.publish(cv.base_trajectory(t_base, p_base, quat, lin, ang, start=now))
         markers = MarkerArray()
         markers.markers.append(cv.line_marker("base_path", 0, p_base, PINK, now))
         for i, phase in enumerate(p for p in (self.current, self.following) if p is not None):
@@ -321,23 +326,21 @@ class Planner(Node):
         cur = self.current
         t1_before = cur.t1
         rest = t1_before - now
-        plan = cur.plan
-        t = plan.t - plan.t[0]
-        cut = now - cur.t0
-        stretched = np.where(t > cut, cut + (t - cut) * self.slowdown, t)
-        scale = np.where(t > cut, 1.0 / self.slowdown, 1.0)
-        plan.t = plan.t[0] + stretched
-        plan.v = plan.v * scale[:, None]
+        offset = cur.plan.t[0] - cur.t0  # absolute time -> the plan's time
+        cut = now + offset
+        blend = min(SLOWDOWN_BLEND, rest)
+        self.current = dataclasses.replace(cur, plan=slow_rest(cur.plan, cut, self.slowdown,
+                                                               blend))
         # commands of the running phase stretch with it; the next phase is planned again,
         # from the state the slower motion leaves (its commands go with it)
-        self.commands = [(now + (tc - now) * self.slowdown if now < tc <= t1_before + 1e-9
-                          else tc, limb, what) for tc, limb, what in self.commands
-                         if tc <= t1_before + 1e-9]
+        self.commands = [(float(slowed_time(tc + offset, cut, self.slowdown, blend)) - offset
+                          if now < tc <= t1_before + 1e-9 else tc, limb, what)
+                         for tc, limb, what in self.commands if tc <= t1_before + 1e-9]
         if self.following is not None:
             self.schedule.next_index = self.following.index
             self.following = None
         self._event("slowdown", phase=cur.index, factor=self.slowdown,
-                    rest_s=round(rest, 6))
+                    rest_s=round(rest, 6), blend_s=round(blend, 6))
         self._publish()
 
     def _hold(self, reason: str, kind: str) -> None:

@@ -4,7 +4,7 @@ joint trajectory that carries the rest of one phase into the next (for the plann
 A crawl is leg phases (release lift, swing, grasp lowering; gait.order) with a base move
 after each, for as many cycles as the goal distance needs; the dual-arm step is one leg
 phase. Each phase is planned by plan.PhasePlanner from a configuration the caller gives (the
-measured base with the joints where the previous phase ends) and placed at an absolute start
+state predicted where the previous phase ends: ``start_of_next``) and placed at an absolute start
 time; the base targets stay those of the gait's first measured pose, so drift does not add
 up. ``stitch`` joins what is left of the running phase to the next one as one trajectory
 from ``now``, so that a controller that replaces its trajectory on receipt (as ros2_control's
@@ -112,7 +112,7 @@ class Schedule:
                 lift = getattr(g, "lift", 0.0)
                 lift_time = getattr(g, "lift_time", 0.0)
                 planner.leg_phase(limb, g.stride * self.direction, g.step_height, lift,
-                                  lift_time, g.swing_time)
+                                  lift_time, g.swing_time, g.grip_time)
             else:
                 target = pin.SE3(self.base0.rotation,
                                  self.base0.translation + k * g.base_step * self.direction)
@@ -126,14 +126,21 @@ class Schedule:
         return phase
 
 
-def joints_at_end(robot: Robot, phase: Phase, q_measured: np.ndarray) -> np.ndarray:
-    """The measured configuration with the joints where ``phase`` leaves them: where the
-    next phase starts, the base being wherever the physics has put it."""
-    q = np.array(q_measured, dtype=float)
-    end = phase.plan.q[-1]
-    for limb in robot.limbs.values():
-        q[limb.q_idx] = end[limb.q_idx]
-    return q
+def start_of_next(robot: Robot, phase: Phase, q_measured: np.ndarray, now: float) -> np.ndarray:
+    """The predicted configuration where ``phase`` ends, from the state measured at ``now``:
+    the joints where the phase leaves them, and the base moved from its measured pose by the
+    motion the phase still plans for it (measured * planned(now)^-1 * planned(end)).
+
+    The base must be predicted, not taken as measured: momentum distribution moves (and
+    rotates) the base during a swing, and the next phase is planned before the running one
+    ends; joints at their end with the base where it is now would put every contact point of
+    the next plan where no gripper is."""
+    plan = phase.plan
+    k = int(np.searchsorted(plan.t, plan.t[0] + now - phase.t0 + 1e-9, side="right")) - 1
+    k = min(max(k, 0), len(plan.t) - 1)
+    moved = robot.base_placement(plan.q[k]).actInv(robot.base_placement(plan.q[-1]))
+    base = robot.base_placement(robot.check_configuration(q_measured, "measured state")) * moved
+    return robot.with_base(plan.q[-1], base)
 
 
 def _remaining(current: Phase | None, following: Phase | None, now: float):
@@ -179,3 +186,29 @@ def stitch_base(robot: Robot, current: Phase | None, following: Phase | None, no
     twist[:, robot.rows] = np.array([ph.plan.xdot_b[k] for _, ph, k in rows])
     twist[-1] = 0.0
     return times, pos, quat, twist[:, :3], twist[:, 3:]
+
+
+def slowed_time(t, cut: float, factor: float, blend: float) -> np.ndarray:
+    """The times ``t`` (plan time) of a motion slowed by ``factor`` after ``cut``, the rate
+    easing in over ``blend`` s of plan time: dt'/dt = 1 + (factor - 1) S((t - cut) / blend)
+    with S the cubic smoothstep, so that velocities (scaled by dt/dt') stay continuous; a
+    step change of speed would itself jerk the reactions up. Times up to ``cut`` are kept."""
+    t = np.asarray(t, dtype=float)
+    if not (np.isfinite(factor) and factor >= 1.0):
+        raise ValueError(f"slowdown factor must be >= 1, got {factor}")
+    if not (np.isfinite(blend) and blend > 0):
+        raise ValueError(f"blend must be positive, got {blend}")
+    x = np.clip((t - cut) / blend, 0.0, 1.0)
+    extra = (factor - 1.0) * (blend * (x ** 3 - x ** 4 / 2) + np.maximum(t - cut - blend, 0.0))
+    return t + extra
+
+
+def slow_rest(plan: Plan, cut: float, factor: float, blend: float = 0.2) -> Plan:
+    """``plan`` slowed by ``factor`` after plan time ``cut`` (slowed_time): the same path,
+    its samples later, its velocities lower by the local rate (a copy)."""
+    t_new = slowed_time(plan.t, cut, factor, blend)
+    x = np.clip((plan.t - cut) / blend, 0.0, 1.0)
+    rate = 1.0 + (factor - 1.0) * (3 * x ** 2 - 2 * x ** 3)  # dt'/dt at the samples
+    out = Plan(**{**plan.__dict__, "t": t_new, "v": plan.v / rate[:, None],
+                  "xdot_b": plan.xdot_b / rate[:, None]})
+    return out
