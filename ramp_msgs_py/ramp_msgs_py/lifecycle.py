@@ -28,6 +28,12 @@ def run_node(make, name: str, args=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # Under load a SIGINT can shut the context down while the executor takes a message,
+        # and the take fails ("Unable to convert call argument", as ros/joint_state_publisher
+        # #117 reports): part of the shutdown, not an error. While the context is up, it is.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             if hasattr(node, "stop"):
