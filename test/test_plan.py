@@ -196,3 +196,19 @@ def test_gaits_from_planner_parameters():
     assert step == SingleStep(stride=0.1)
     with pytest.raises(ValueError, match="grip_time"):
         gait_for("hubrobo", {"grip_time": -0.1}).validate(("lf", "lh", "rh", "rf"))
+
+
+def test_a_foot_that_starts_above_the_surface_lands_on_it(hubrobo):
+    """The foothold is on the surface plane, not at the start's height: a grasp 3 mm up does
+    not carry over to the next step."""
+    q = hubrobo.stance_q()
+    start = K.gripper_tasks(hubrobo, q)["lh"]
+    up = start + 0.003 * hubrobo.surface_normal
+    q = hubrobo.set_joint_positions(q, "lh", K.limb_ik_world(hubrobo, q, "lh", up))
+    plan = P.plan_crawl(hubrobo, method="bl", q0=q)
+    t_grasp = next(t for t, limb, what in plan.gripper_commands
+                   if limb == "lh" and what == "grasp")
+    k = int(np.flatnonzero(plan.t >= t_grasp - 1e-9)[0])
+    landed = K.gripper_tasks(hubrobo, plan.q[k])["lh"]
+    assert abs(landed @ hubrobo.surface_normal) < 1e-6
+    assert landed[0] - up[0] == pytest.approx(CrawlGait().stride, abs=1e-6)

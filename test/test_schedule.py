@@ -144,3 +144,25 @@ def test_a_slowdown_eases_in_and_keeps_the_path(hubrobo, crawl_phases):
     with pytest.raises(ValueError, match="factor"):
         slowed_time(plan.t, cut, 0.5, blend)
 
+
+
+def test_the_next_start_keeps_the_held_grippers_where_they_are_measured(hubrobo,
+                                                                        crawl_phases):
+    """Joints that lag their plan: the predicted start puts the holding grippers at their
+    measured points (the base fitted to them), not where the planned joints would."""
+    swing = crawl_phases[0]
+    plan, k = swing.plan, 40
+    now = swing.t0 + plan.t[k] - plan.t[0]
+    q_measured = plan.q[k].copy()
+    for name, lb in hubrobo.limbs.items():
+        if name != swing.limb:
+            q_measured[lb.q_idx] += np.array([0.01, -0.008, 0.006])  # tracking lag
+    held = [n for n in hubrobo.limb_names if n != swing.limb]
+    q = start_of_next(hubrobo, swing, q_measured, now, grasping=hubrobo.limb_names)
+    measured, predicted = K.gripper_tasks(hubrobo, q_measured), K.gripper_tasks(hubrobo, q)
+    without = K.gripper_tasks(hubrobo, start_of_next(hubrobo, swing, q_measured, now))
+    fit = max(np.linalg.norm(predicted[n] - measured[n]) for n in held)
+    guess = max(np.linalg.norm(without[n] - measured[n]) for n in held)
+    assert fit < 0.2 * guess and guess > 1e-3
+    for lb in hubrobo.limbs.values():  # the joints are still the plan's
+        assert np.allclose(q[lb.q_idx], plan.q[-1][lb.q_idx])

@@ -48,3 +48,29 @@ def test_bad_joint_states_are_named(hubrobo):
         configuration(hubrobo, names, pos, p, [0.0, 0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="base position is not finite"):
         configuration(hubrobo, names, pos, [0.0, np.inf, 0.0], quat)
+
+
+@pytest.mark.parametrize("name", ["hubrobo", "dual_arm"])
+def test_the_base_fitted_to_the_held_grippers(name):
+    """Leg odometry: with the joints known, the grippers that hold the surface give the base
+    back (a least-squares fit, exact when the data agree)."""
+    from ramp_planner import kinematics as K
+    from ramp_planner.robots import load_robot
+    from ramp_planner.state import fit_base
+    robot = load_robot(name)
+    q = robot.stance_q()
+    held = {n: p for n, p in K.gripper_tasks(robot, q).items()
+            if name == "dual_arm" and n == "fixed" or name == "hubrobo" and n != "lh"}
+    off = pin.SE3(pin.exp3(np.array([0.02, -0.03, 0.1])), np.array([0.01, -0.004, 0.006]))
+    q_off = robot.with_base(q, off * robot.base_placement(q))
+    fitted = fit_base(robot, q_off, held)
+    assert np.allclose(pin.difference(robot.model, fitted, q), 0.0, atol=1e-9)
+    # joints a little off: the fit is the least-squares base, closer than the guess
+    rng = np.random.default_rng(3)
+    q_j = q_off.copy()
+    for lb in robot.limbs.values():
+        q_j[lb.q_idx] += rng.normal(0.0, 0.01, 3)
+    err = lambda qq: sum(np.linalg.norm(K.gripper_tasks(robot, qq)[n] - p)  # noqa: E731
+                         for n, p in held.items())
+    assert err(fit_base(robot, q_j, held)) < 0.5 * err(q_j)
+    assert np.array_equal(fit_base(robot, q_off, {}), q_off)

@@ -188,6 +188,11 @@ class PhasePlanner:
         contact = self.contacts[limb]
         lifted = contact + lift * n_hat
         goal_contact = contact + stride_vec
+        if robot.root == "free_flyer":
+            # the foothold on the surface (the plane through the origin, robots.py), not at
+            # the start's height: a grasp a little above the surface would otherwise carry
+            # over to the next foothold and add up, step by step, beyond the grasp tolerance
+            goal_contact = goal_contact - float(goal_contact @ n_hat) * n_hat
         goal = goal_contact + lift * n_hat
         check_footholds(robot, self.q, limb, lifted, goal)  # a clear error up front
         ok = True

@@ -230,7 +230,9 @@ class Planner(Node):
                 need = first or (self.following is None and not self.schedule.done)
                 if not need or q is None:
                     continue
-                start = q if first else start_of_next(self.robot, self.current, q, stamp)
+                grasping = [n for n, st in self._states.items() if st == GripperState.GRASPING]
+                start = q if first else start_of_next(self.robot, self.current, q, stamp,
+                                                      grasping)
             if first and min(self.pub_traj.get_subscription_count(),
                              self.pub_events.get_subscription_count()) < self.wait_for_subscribers:
                 self.problem = (f"waiting for {self.wait_for_subscribers} subscribers of the "

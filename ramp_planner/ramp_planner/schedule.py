@@ -19,10 +19,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from . import kinematics as K
 from .gait import CrawlGait, SingleStep, unit_direction
 from .lrst import LrstWeights
 from .plan import Plan, PhasePlanner
 from .robots import Robot
+from .state import fit_base
 
 
 @dataclass
@@ -126,21 +128,31 @@ class Schedule:
         return phase
 
 
-def start_of_next(robot: Robot, phase: Phase, q_measured: np.ndarray, now: float) -> np.ndarray:
+def start_of_next(robot: Robot, phase: Phase, q_measured: np.ndarray, now: float,
+                  grasping=()) -> np.ndarray:
     """The predicted configuration where ``phase`` ends, from the state measured at ``now``:
     the joints where the phase leaves them, and the base moved from its measured pose by the
-    motion the phase still plans for it (measured * planned(now)^-1 * planned(end)).
+    motion the phase still plans for it (measured * planned(now)^-1 * planned(end)); then,
+    if limbs in ``grasping`` hold the surface and keep holding it through the phase, the base
+    fitted to where their grippers are measured (state.fit_base).
 
     The base must be predicted, not taken as measured: momentum distribution moves (and
     rotates) the base during a swing, and the next phase is planned before the running one
     ends; joints at their end with the base where it is now would put every contact point of
-    the next plan where no gripper is."""
+    the next plan where no gripper is. The fit takes up what joint tracking errors leave: the
+    next plan's contact points (and so the swing's goal, one stride from its contact) are the
+    measured ones."""
     plan = phase.plan
     k = int(np.searchsorted(plan.t, plan.t[0] + now - phase.t0 + 1e-9, side="right")) - 1
     k = min(max(k, 0), len(plan.t) - 1)
     moved = robot.base_placement(plan.q[k]).actInv(robot.base_placement(plan.q[-1]))
-    base = robot.base_placement(robot.check_configuration(q_measured, "measured state")) * moved
-    return robot.with_base(plan.q[-1], base)
+    q_measured = robot.check_configuration(q_measured, "measured state")
+    q = robot.with_base(plan.q[-1], robot.base_placement(q_measured) * moved)
+    holding = [n for n in grasping if n != phase.limb]
+    if not holding:
+        return q
+    measured = K.gripper_tasks(robot, q_measured)
+    return fit_base(robot, q, {n: measured[n] for n in holding})
 
 
 def _remaining(current: Phase | None, following: Phase | None, now: float):

@@ -58,3 +58,31 @@ def velocity(robot: Robot, q: np.ndarray, names, joint_velocities, base_linear_w
     ang = check_vector(base_angular_world, 3, "base angular velocity")
     xdot_b = np.r_[lin, ang][robot.rows]
     return velocity_vector(robot, q, xdot_b, joints)
+
+
+def fit_base(robot: Robot, q: np.ndarray, anchors: dict[str, np.ndarray],
+             iterations: int = 8, tol: float = 1e-10) -> np.ndarray:
+    """q with the base moved (the joints kept) so that the grippers named in ``anchors``
+    come as close as they can, in least squares, to those world task points: where the base
+    is if the grippers holding the surface are where they hold it (leg odometry).
+
+    Gauss-Newton on xdot_e = J_b xdot_b (eq. 6 with the joints still); the planar robot's
+    task angle is compared modulo 2 pi. With no anchor, q is returned unchanged."""
+    from .kinematics import gripper_jacobians, gripper_tasks
+    q = robot.check_configuration(q)
+    if not anchors:
+        return q
+    limbs = list(anchors)
+    target = np.concatenate([check_vector(anchors[n], 3, f"anchor of {n}") for n in limbs])
+    data = robot.new_data()
+    for _ in range(iterations):
+        tasks = gripper_tasks(robot, q, data)
+        r = np.concatenate([tasks[n] for n in limbs]) - target
+        if robot.root != "free_flyer":  # (x, y, phi) per limb
+            r[2::3] = (r[2::3] + np.pi) % (2 * np.pi) - np.pi
+        if np.linalg.norm(r) < tol:
+            break
+        jb = np.vstack([gripper_jacobians(robot, q, n, data)[0] for n in limbs])
+        step = -np.linalg.lstsq(jb, r, rcond=None)[0]
+        q = pin.integrate(robot.model, q, velocity_vector(robot, q, step, {}))
+    return q
