@@ -31,10 +31,14 @@ def test_report_tables_and_figures(runs):
     rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
             for line in text.splitlines() if line.startswith("| dual_arm_")}
     # max force / BL is 1.6 / 4 for FMD, 2.4 / 4 for PMD; the means scale the same way
-    assert float(rows["dual_arm_fmd"][4]) == pytest.approx(0.4, abs=1e-3)
-    assert float(rows["dual_arm_pmd"][4]) == pytest.approx(0.6, abs=1e-3)
+    # (columns: outcome, max F, mean F, max M, mean M, then the ratios)
+    outcomes = {d.name: json.loads((d / "summary.json").read_text())["outcome"]
+                for d in run_dirs}
+    assert {name: row[0] for name, row in rows.items()} == outcomes
     assert float(rows["dual_arm_fmd"][5]) == pytest.approx(0.4, abs=1e-3)
-    assert float(rows["dual_arm_bl"][4]) == pytest.approx(1.0)
+    assert float(rows["dual_arm_pmd"][5]) == pytest.approx(0.6, abs=1e-3)
+    assert float(rows["dual_arm_fmd"][6]) == pytest.approx(0.4, abs=1e-3)
+    assert float(rows["dual_arm_bl"][5]) == pytest.approx(1.0)
     assert float(rows["dual_arm_fmd"][-1]) == pytest.approx(21.0, abs=0.05)
     for png in ("dual_arm_reactions.png", "dual_arm_relative.png"):
         image = mpimg.imread(root / "report" / png)

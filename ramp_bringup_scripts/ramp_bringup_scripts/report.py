@@ -210,13 +210,14 @@ def quadruped_table(summaries: list[dict], holding_force: float | None) -> str:
 
 def dual_arm_table(summaries: list[dict]) -> str:
     base = next((s for s in summaries if case_of(s["scenario"]) == "bl"), None)
-    rows = ["| scenario | max F [N] | mean F [N] | max M [N m] | mean M [N m] | "
+    rows = ["| scenario | outcome | max F [N] | mean F [N] | max M [N m] | mean M [N m] | "
             "max F / BL | mean F / BL | max M / BL | mean M / BL | attitude [deg] |",
-            "|---|---|---|---|---|---|---|---|---|---|"]
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in summaries:
         rel = [(s[k] / base[k] if base and base[k] else None)
                for k in ("max_grf_N", "mean_grf_N", "max_grm_Nm", "mean_grm_Nm")]
-        rows.append(f"| {s['scenario']} | {s['max_grf_N']:.3f} | {s['mean_grf_N']:.3f} | "
+        rows.append(f"| {s['scenario']} | {s['outcome']} | {s['max_grf_N']:.3f} | "
+                    f"{s['mean_grf_N']:.3f} | "
                     f"{s['max_grm_Nm']:.3f} | {s['mean_grm_Nm']:.3f} | "
                     + " | ".join(_fmt(r) for r in rel)
                     + f" | {s['max_base_attitude_deg']:.1f} |")
@@ -255,13 +256,17 @@ def relative_bars(summaries: list[dict], path: Path) -> None:
     names = [s["scenario"] for s in summaries]
     x = np.arange(len(names))
     for ax, stat in zip(axes, ("max", "mean")):
-        fr = [s[f"{stat}_grf_N"] / base[f"{stat}_grf_N"] if base[f"{stat}_grf_N"] else 0.0
-              for s in summaries]
-        mr = [s[f"{stat}_grm_Nm"] / base[f"{stat}_grm_Nm"] if base[f"{stat}_grm_Nm"] else 0.0
-              for s in summaries]
+        done = [s["outcome"] == "success" for s in summaries]
+        fr = [s[f"{stat}_grf_N"] / base[f"{stat}_grf_N"] if base[f"{stat}_grf_N"] and ok
+              else 0.0 for s, ok in zip(summaries, done)]
+        mr = [s[f"{stat}_grm_Nm"] / base[f"{stat}_grm_Nm"] if base[f"{stat}_grm_Nm"] and ok
+              else 0.0 for s, ok in zip(summaries, done)]
         ax.bar(x - 0.2, fr, 0.4, label="force")
         ax.bar(x + 0.2, mr, 0.4, label="moment")
-        ax.set_xticks(x, [n.replace("dual_arm_", "") for n in names])
+        # a case that did not complete its step has no bars, only its outcome
+        ax.set_xticks(x, [s["scenario"].replace("dual_arm_", "")
+                          + ("" if s["outcome"] == "success" else f"\n({s['outcome']})")
+                          for s in summaries])
         ax.set_ylabel(f"{stat} reaction relative to BL")
         ax.axhline(1.0, color="k", lw=0.8)
         ax.grid(alpha=0.3, axis="y")
