@@ -4,8 +4,9 @@ through joint_trajectory_controller/joint_trajectory and the gripper commands.
     ros2 run ramp_planner planner --ros-args -p robot:=hubrobo -p method:=ramp -p alpha:=0.5
 
 It waits for joint_states, odom and every gripper's state; then, phase by phase (schedule.py),
-it plans from where the running phase will leave the robot (its joints' end, the measured base
-moved as the phase still plans to move it), and publishes
+it plans from where the running phase will leave the robot (its joints' end; the measured base
+moved as the phase still plans to move it, then fitted to the grippers that hold the surface),
+and publishes
 the rest of the running phase joined to the next one, before it is due. Gripper commands go
 out at their times. Reaction-aware: when a support gripper's tension passes
 ``safety_fraction`` of ``holding_force`` it slows the rest of the running phase (``slowdown``);
