@@ -13,8 +13,9 @@ from .rundata import RunData, load_run
 WALK_DIRECTION = np.array([1.0, 0.0, 0.0])
 
 
-def grasp_samples(run: RunData, normal: np.ndarray):
-    """(|F|, |M|, tension) of every wrench sample taken while its gripper was grasping.
+def grasp_samples(run: RunData, normal: np.ndarray, since: float = -np.inf):
+    """(|F|, |M|, tension) of every wrench sample taken at or after ``since`` while its
+    gripper was grasping.
 
     The wrench is the surface's force on the robot: the surface pulls the robot towards itself
     (along -normal) when the gripper is in tension."""
@@ -22,7 +23,7 @@ def grasp_samples(run: RunData, normal: np.ndarray):
     for limb in run.limbs:
         force, moment = run.force[limb], run.moment[limb]
         for t, f, m in zip(force.t, force.values, moment.values):
-            if run.grasping_at(limb, t):
+            if t >= since and run.grasping_at(limb, t):
                 out.append((float(np.linalg.norm(f)), float(np.linalg.norm(m)),
                             max(0.0, -float(f @ normal))))
     return np.array(out).reshape(-1, 3)
@@ -60,7 +61,11 @@ def summarize(bag_dir: str | Path) -> dict:
     from ramp_planner.robots import load_robot
     run = load_run(bag_dir)
     robot = load_robot(run.robot)
-    samples = grasp_samples(run, robot.surface_normal)
+    # reactions from the start of the first phase on: the robot at rest before it, for as
+    # long as start-up takes, would dilute the means by a different amount in every run
+    start = next((float(e["t0"]) for e in run.events
+                  if e["kind"] == "phase_start" and "t0" in e), -np.inf)
+    samples = grasp_samples(run, robot.surface_normal, start)
     ident = run.identity
     positions = run.base_position.values
     distance = float((positions[-1] - positions[0]) @ WALK_DIRECTION) if len(positions) else 0.0
