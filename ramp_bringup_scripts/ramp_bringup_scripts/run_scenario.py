@@ -19,12 +19,15 @@ import time
 from pathlib import Path
 
 import rclpy
+import yaml
 from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import events, qos, topics
+from ramp_msgs_py.naming import LIMBS
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
+from .bag import METADATA
 from .processes import ProcessGroup
 from .scenarios import Scenario, load_scenario
 
@@ -76,9 +79,6 @@ class Runner(Node):
     def verdict(self, kind: str, **info) -> None:
         self.pub_events.publish(cv.event(self.sim_time, kind, **info))
 
-    def subscribed(self, node_name: str, topic: str) -> bool:
-        return any(i.node_name == node_name for i in self.get_subscriptions_info_by_topic(topic))
-
     def spin_until(self, condition, timeout: float, procs: ProcessGroup | None = None) -> bool:
         deadline = time.monotonic() + timeout
         while not condition():
@@ -86,6 +86,23 @@ class Runner(Node):
                 return False
             rclpy.spin_once(self, timeout_sec=0.05)
         return True
+
+
+def recorded_counts(bag_dir: Path) -> dict[str, int]:
+    """Messages per topic that the recorder has written so far (its metadata.yaml, rewritten
+    atomically at every flush, at least once a wall second); {} before the first."""
+    try:
+        info = yaml.safe_load((bag_dir / METADATA).read_text())["rosbag2_bagfile_information"]
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return {}
+    return {t["topic_metadata"]["name"]: int(t["message_count"])
+            for t in info.get("topics_with_message_count") or []}
+
+
+def sim_streams(robot: str) -> list[str]:
+    """The simulator's streams that a run's bag must be receiving before the robot moves."""
+    return (["/" + topics.JOINT_STATES, "/" + topics.ODOM, topics.CLOCK]
+            + ["/" + topics.gripper_wrench(limb) for limb in LIMBS[robot]])
 
 
 def check_sections(scenario: Scenario) -> None:
@@ -125,10 +142,15 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
                 raise RuntimeError(f"the recorder did not start: {procs.exited()}")
             procs.start("sim_bridge", executable("ramp_sim_bridge", "sim_bridge")
                         + ros_args({"robot": scenario.robot, **sim}))
-            if not runner.spin_until(lambda: all(runner.subscribed("ramp_recorder", t) for t in
-                                                 ("/clock", "/" + topics.JOINT_STATES)),
-                                     60, procs):
-                raise RuntimeError(f"the recorder never subscribed: {procs.exited()}")
+            # the bag must be receiving the simulator's streams (not only subscribed to them:
+            # DDS matches each topic on its own, seconds apart here) before anything moves
+            streams = sim_streams(scenario.robot)
+            ready = runner.spin_until(lambda: all(recorded_counts(out / "bag").get(t, 0) > 0
+                                                  for t in streams), 60, procs)
+            if not ready and not procs.exited():  # a crashed child: the run's error, below
+                counts = recorded_counts(out / "bag")
+                raise RuntimeError("after 60 s the recorder is still not receiving "
+                                   f"{[t for t in streams if not counts.get(t)]}")
             procs.start("planner", executable("ramp_planner", "planner")
                         + ros_args({"robot": scenario.robot, "method": scenario.method,
                                     "alpha": scenario.alpha, "holding_force": holding,
