@@ -143,7 +143,6 @@ class Planner(Node):
         self._lock = threading.Lock()
         self._wake = threading.Event()
         self._stop = threading.Event()
-        self._q_latest = None
         self._measured = (None, 0.0)  # (q, the node's time of it), stored as one reference
         self._worker = threading.Thread(target=self._planning_loop, name="planning",
                                         daemon=True)
@@ -201,7 +200,6 @@ class Planner(Node):
         with self._lock:
             if self._watch_reactions(now):
                 return
-        self._q_latest = q
         self._measured = (q, now)
         with self._lock:
             if self.current is None or (self.following is None and not self.schedule.done):
@@ -376,8 +374,8 @@ class Planner(Node):
         for i, lb in enumerate(self.limbs):
             f = self._forces.get(lb)
             if f is not None and self._states.get(lb) == GripperState.GRASPING and \
-                    self._q_latest is not None:
-                pin.framesForwardKinematics(self.robot.model, self._fk_data, self._q_latest)
+                    self._measured[0] is not None:
+                pin.framesForwardKinematics(self.robot.model, self._fk_data, self._measured[0])
                 at = self._fk_data.oMf[self.robot.limbs[lb].frame_id].translation
                 arrows.markers.append(cv.arrow_marker("reaction", i, at, 0.05 * f, RED,
                                                       self.now()))
