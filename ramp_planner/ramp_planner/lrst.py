@@ -47,6 +47,22 @@ SAMPLE_DT = 0.01  # s, the lab's cost sampling
 _LIMIT_MARGIN = 1e-6  # rad kept inside the joint limits, so IPOPT's tolerance never crosses them
 _REACH_MARGIN = 1e-4  # the elbow cosine stays inside [-1, 1] by this: no stretched singularity
 
+# IPOPT's options for LRST (the bench solves its floor problem with them too).
+IPOPT_OPTIONS = {
+    "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False,
+    # tol 1e-6 (IPOPT's default is 1e-8): on the gait's swings the optimal cost agrees to
+    # 1e-8 with that of tol 1e-8, in 2-3 fewer iterations.
+    "ipopt.max_iter": 300, "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
+    "ipopt.acceptable_iter": 2,
+    # L-BFGS: the exact Hessian of 2 x (N+1) epigraph rows costs more than the iterations it
+    # saves; the gradients and Jacobians stay exact.
+    "ipopt.hessian_approximation": "limited-memory",
+    # The low-rank update inside one extended KKT system, factorised once per iteration,
+    # instead of Sherman-Morrison's 2 x history extra back-solves with MUMPS: the same
+    # iterates, about 40% less time per solve.
+    "ipopt.limited_memory_aug_solver": "extended",
+}
+
 
 @dataclass(frozen=True)
 class LrstWeights:
@@ -175,19 +191,7 @@ class LrstProblem:
         f = ca.dot(w, eps)
         self.lbx = np.concatenate([np.full(6, -inf), [0.0], np.zeros(4)])
         self.ubx = np.concatenate([np.full(6, inf), [1.0], np.full(4, inf)])
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                # tol 1e-6 (IPOPT's default is 1e-8): on the gait's swings the optimal cost
-                # agrees to 1e-8 with that of tol 1e-8, in 2-3 fewer iterations.
-                "ipopt.max_iter": 300, "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
-                "ipopt.acceptable_iter": 2,
-                # L-BFGS: the exact Hessian of 2 x (N+1) epigraph rows costs more than the
-                # iterations it saves; the gradients and Jacobians stay exact.
-                "ipopt.hessian_approximation": "limited-memory",
-                # The low-rank update inside one extended KKT system, factorised once per
-                # iteration, instead of Sherman-Morrison's 2 x history extra back-solves with
-                # MUMPS: the same iterates, about 40% less time per solve.
-                "ipopt.limited_memory_aug_solver": "extended",
-                "expand": not self.compiled, "error_on_fail": False}
+        opts = {**IPOPT_OPTIONS, "expand": not self.compiled}
         self.solver = ca.nlpsol("lrst", "ipopt",
                                 {"x": x, "p": p, "f": f, "g": ca.vertcat(g_cost, g_limits)},
                                 opts)

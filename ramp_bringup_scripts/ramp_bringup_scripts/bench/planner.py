@@ -71,6 +71,23 @@ def lab_cost_function(robot, limb, n, period, weights, penalty=1e3):
     return ca.Function("lab_cost", [ca.vertcat(a3, a4), start, goal, h, rot, pos, rest], [cost])
 
 
+def ipopt_floor_s(repeats: int = 50) -> tuple[float, int]:
+    """IPOPT's own floor through CasADi, with LRST's options: the median wall time of a
+    two-variable quadratic with one linear row (a few iterations; the solve's fixed costs
+    dominate). No LRST solve by IPOPT can take less, so t_BOBYQA / floor bounds the speedup
+    any IPOPT formulation of LRST can reach on this machine."""
+    x = ca.SX.sym("x", 2)
+    solver = ca.nlpsol("floor", "ipopt", {"x": x, "f": ca.sumsqr(x - 1), "g": x[0] + x[1]},
+                       {**lrst.IPOPT_OPTIONS, "expand": True})
+    solver(x0=[0.5, 0.2], lbg=-10, ubg=1)
+    times = []
+    for _ in range(repeats):
+        tic = time.perf_counter()
+        solver(x0=[0.5, 0.2], lbg=-10, ubg=1)
+        times.append(time.perf_counter() - tic)
+    return statistics.median(times), int(solver.stats()["iter_count"])
+
+
 def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
     n = lrst.n_samples(period)
     tic = time.perf_counter()
@@ -146,7 +163,11 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
               f"{np.degrees(s['limit_margin']):.1f} deg")
     print(f"  lab's FD cost at the optima: BOBYQA {float(f(x_bob, *args)):.5f}, "
           f"LRST {float(f(np.concatenate([res.swing.points[3], res.swing.points[4]]), *args)):.5f}")
-    return t_bob / t_lrst, s_ours["cost"] / s_bob["cost"]
+    t_floor, floor_iters = ipopt_floor_s()
+    print(f"  IPOPT's floor: a 2-variable quadratic, LRST's options, {floor_iters} iterations, "
+          f"{t_floor * 1e3:.2f} ms; a speedup of 20 needs LRST in {t_bob / 20 * 1e3:.2f} ms, "
+          f"and no IPOPT solve can beat {t_bob / t_floor:.1f}x")
+    return t_bob / t_lrst, s_ours["cost"] / s_bob["cost"], t_bob / t_floor
 
 
 def md_tick_us(robot, n=3000):
@@ -171,7 +192,7 @@ def run() -> dict:
     start = kinematics.gripper_tasks(hub, q)["lh"] + gait.lift * hub.surface_normal
     goal = start + gait.stride * np.array(gait.direction)
     print("LRST vs BOBYQA (the gait's first swing, HubRobo lh):")
-    speedup, ratio = bobyqa_vs_lrst(hub, q, "lh", start, goal, gait.step_height,
+    speedup, ratio, bound = bobyqa_vs_lrst(hub, q, "lh", start, goal, gait.step_height,
                                     gait.swing_time, lrst.LrstWeights())
     tick = md_tick_us(hub)
     print(f"MD tick (HubRobo, 1 swing + 3 support legs): {tick:.1f} us")
@@ -188,5 +209,6 @@ def run() -> dict:
           f"(first run {first * 1e3:.0f} ms); LRST solves "
           f"{', '.join(f'{s * 1e3:.0f}' for s in solves)} ms; verdict {p.diagnostics['verdict']}")
     return {"lrst_speedup_vs_bobyqa": speedup, "lrst_cost_ratio_vs_bobyqa": ratio,
+            "lrst_speedup_bound_ipopt": bound,
             "lrst_solve_ms_median": statistics.median(solves) * 1e3, "md_tick_us": tick,
             "plan_cycle_ms": cycle * 1e3}
