@@ -115,6 +115,13 @@ def test_ramp_qp_respects_speed_limits_and_degrades_gracefully(hubrobo):
         assert np.allclose(gripper_velocity(hubrobo, q, v, limb), want, atol=1e-8)
     l0 = totals(hubrobo, q, D.md_tick(hubrobo, q, sw, xdot_sw, 0.0))[1]
     assert 1e-6 < np.linalg.norm(total) < np.linalg.norm(l0)
+    # What the tick reports it left: the total momentum (Pinocchio's) beyond the target
+    # (1 - alpha) L_sw = 0, and L_sw the momentum of the swing joints' velocities alone.
+    assert np.allclose(tick.residual, total, atol=1e-9)
+    swing_only = {n: (tick.joint_velocities[n] if n == sw else np.zeros(3))
+                  for n in hubrobo.limb_names}
+    v_sw = M.velocity_vector(hubrobo, q, np.zeros(6), swing_only)
+    assert np.allclose(tick.swing_momentum, M.total_momentum(hubrobo, q, v_sw), atol=1e-9)
 
 
 def test_ramp_qp_manipulability_floor_limits_the_decrease(hubrobo):

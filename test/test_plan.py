@@ -187,6 +187,37 @@ def test_ramp_qp_walks_where_full_distribution_hits_a_limit(hubrobo):
         0.5 * max(s["max_dl_lin"] for s in bl.diagnostics["swings"])
 
 
+def peak_force(robot, plan):
+    """Largest |dP/dt| of the plan's total momentum, Pinocchio's, by central differences."""
+    mom = np.array([M.total_momentum(robot, q, v) for q, v in zip(plan.q, plan.v)])
+    lin = [i for i, r in enumerate(robot.rows) if r < 3]
+    return float(np.linalg.norm(np.gradient(mom, plan.t, axis=0)[:, lin], axis=1).max())
+
+
+def test_ramp_qp_backs_off_smoothly_where_the_limits_bind(dual_arm, dual_plans, monkeypatch):
+    """Dual-arm at alpha = 1: full MD needs the swing joints beyond 2 rad/s. Removing all the
+    momentum until the limit binds, then what is left (the QP tick by tick), makes a force
+    spike well above the baseline's; ramp_qp lowers the fraction for the whole swing instead
+    and stays at or below PMD's peak, inside every speed limit."""
+    assert dual_plans[("ramp", 1.0)].diagnostics["verdict"] == "speed_limit"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        qp = P.plan_single_step(dual_arm, method="ramp_qp", alpha=1.0)
+    assert qp.ok and within_limits(dual_arm, qp)
+    for lb in dual_arm.limbs.values():
+        assert np.all(np.abs(qp.v[:, lb.v_idx]) <= lb.velocity_limit + 1e-9)
+    (applied,) = qp.diagnostics["alpha_applied"]
+    assert 0.25 <= applied["alpha"] < 1.0
+    bl, pmd = peak_force(dual_arm, dual_plans[("bl", 0.0)]), \
+        peak_force(dual_arm, dual_plans[("ramp", 0.5)])
+    assert peak_force(dual_arm, qp) <= pmd * 1.05 < bl
+    # The same QP without backing off (a residual of any rate accepted): the spike.
+    monkeypatch.setattr(P, "QP_SPIKE", np.inf)
+    greedy = P.plan_single_step(dual_arm, method="ramp_qp", alpha=1.0)
+    assert greedy.diagnostics["alpha_applied"][0]["alpha"] == 1.0
+    assert peak_force(dual_arm, greedy) > 2 * bl
+
+
 def test_gaits_from_planner_parameters():
     from ramp_planner.gait import gait_for
     crawl = gait_for("hubrobo", {"swing_period": 2.0, "base_move": 0.03, "grip_time": 0.0,

@@ -2,7 +2,8 @@
 
 Fields the run summary reads (DESIGN.md, summary.json): ``detached`` events carry ``limb``
 and ``pull_N``; planner ``phase_start`` events carry ``lrst_solve_ms`` when the phase's swing
-came from an LRST solve; terminal kinds end a run.
+came from an LRST solve, and ``alpha_applied`` (ramp_qp: the lowest distribution fraction
+the phase applied, below alpha where the limits bind; else null); terminal kinds end a run.
 """
 from __future__ import annotations
 

@@ -20,7 +20,9 @@ path (equalities), minimum residual momentum H_b xdot_b + sum_sup H_bm phidot + 
 H_bm,sw phidot_sw (plus a tiny regularisation), subject to joint speed limits, joint limits
 (over the tick, and a velocity damper that slows every joint as it nears a limit) and a
 linearised manipulability floor per limb.
-Where full distribution would break a limit it removes as much momentum as the limits allow.
+Where full distribution would break a limit it removes as much momentum as the limits allow
+at that tick; plan.PhasePlanner then lowers alpha for the whole segment (see there), since
+a residual that appears and vanishes within a few ticks is itself a reaction spike.
 """
 from __future__ import annotations
 
@@ -128,6 +130,10 @@ class Tick:
     sigma_min: Mapping[str, float] = field(default_factory=dict)  # of each limb's J_m
     damped: bool = False  # a pseudo-inverse was damped (near a singularity)
     status: str = "ok"
+    # ramp_qp: the momentum left beyond the target (1 - alpha) L_sw, and L_sw = H_bm,sw
+    # phidot_sw, the swing limb's own (None for md_tick, which always meets its target)
+    residual: np.ndarray | None = None
+    swing_momentum: np.ndarray | None = None
 
 
 class _Layout:
@@ -378,7 +384,8 @@ class QpDistributor:
             t.status = "qp_failed"
             return t
         vel = {n: u[self._cols(n)] for n in self.names}
-        return Tick(u[:nb], vel, sig, False, "ok")
+        k_sw = self.names.index(swing_limb)
+        return Tick(u[:nb], vel, sig, False, "ok", mmat @ u, kin.hbm_all[k_sw] @ vel[swing_limb])
 
 
 _QP: "weakref.WeakKeyDictionary[Robot, QpDistributor]" = weakref.WeakKeyDictionary()

@@ -36,6 +36,12 @@ from .swing import baseline_swing
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 METHODS = ("bl", "ramp", "ramp_qp")
+# ramp_qp's segment fraction (PhasePlanner._follow): a pass meets its target if the momentum
+# the QP leaves beyond (1 - alpha) L_sw changes from tick to tick by at most this fraction of
+# the swing momentum's own largest change (the reaction it adds, against the swing's own);
+# bisection to alpha / 2^6.
+QP_SPIKE = 0.25
+QP_BISECTIONS = 6
 
 
 @dataclass
@@ -118,6 +124,7 @@ class PhasePlanner:
         self.commands, self.phases, self.swings = [], [], []
         self.verdict, self.failure = "ok", None
         self.qp = D.qp_distributor(robot) if method == "ramp_qp" else None
+        self.alphas_applied: list[tuple[float, float, float]] = []  # ramp_qp: (t0, t1, alpha')
 
     # --- recording and integration ------------------------------------------------------
     def _record(self, q, xdot_b, vel) -> np.ndarray:
@@ -141,35 +148,83 @@ class PhasePlanner:
             q[self.robot.limbs[limb].q_idx] = phi
         return q
 
-    def _tick_velocities(self, swing_limb, xdot_sw):
+    def _tick_velocities(self, swing_limb, xdot_sw, alpha):
         robot, q = self.robot, self.q
-        if self.method == "bl" or self.alpha == 0.0:
+        if self.method == "bl" or alpha == 0.0:
             return D.md_tick(robot, q, swing_limb, xdot_sw, 0.0, self.data)
         if self.method == "ramp":
-            return D.md_tick(robot, q, swing_limb, xdot_sw, self.alpha, self.data)
-        return self.qp.tick(q, swing_limb, xdot_sw, self.alpha, self.dt, self.floor)
+            return D.md_tick(robot, q, swing_limb, xdot_sw, alpha, self.data)
+        return self.qp.tick(q, swing_limb, xdot_sw, alpha, self.dt, self.floor)
 
     def _follow(self, limb, path, duration):
         """Integrate the distribution along ``path`` of the swing limb for ``duration``;
-        False if IK failed."""
+        False if IK failed.
+
+        ramp_qp: where the limits bind, the QP leaves some momentum; if that residual
+        changes from tick to tick by more than QP_SPIKE of the swing momentum's own largest
+        change, the segment is planned again with a lower fraction: the largest constant one
+        <= alpha whose pass stays within it, by bisection (QP_BISECTIONS halvings). Removing
+        all the momentum until a speed limit binds, then suddenly much less, is a reaction
+        spike above the baseline's (3x on the dual-arm robot at alpha 1); a constant fraction
+        keeps the total momentum (1 - alpha') L_sw as smooth as the swing."""
+        alpha = self.alpha
+        if self.qp is None or alpha == 0.0:
+            return self._integrate(limb, path, duration, alpha)[0]
+        mark = self._mark()
+        ok, met = self._integrate(limb, path, duration, alpha)
+        if met:
+            self.alphas_applied.append((mark[1], self.t, alpha))
+            return ok
+        lo, hi, last = 0.0, alpha, alpha
+        for _ in range(QP_BISECTIONS):
+            last = 0.5 * (lo + hi)
+            self._rewind(mark)
+            ok, met = self._integrate(limb, path, duration, last)
+            lo, hi = (last, hi) if met else (lo, last)
+        if last != lo:
+            self._rewind(mark)
+            ok, _ = self._integrate(limb, path, duration, lo)
+        self.alphas_applied.append((mark[1], self.t, lo))
+        return ok
+
+    def _mark(self):
+        return (self.q.copy(), self.t, len(self.rows_t), self.verdict, self.failure)
+
+    def _rewind(self, mark):
+        self.q, self.t, n = mark[0].copy(), mark[1], mark[2]
+        for rows in (self.rows_t, self.rows_q, self.rows_v, self.rows_xb):
+            del rows[n:]
+        self.verdict, self.failure = mark[3], mark[4]
+
+    def _integrate(self, limb, path, duration, alpha) -> tuple[bool, bool]:
+        """(IK held throughout, ramp_qp met its target) of one pass at alpha."""
         n = max(1, int(round(duration / self.dt)))
         t_local = np.arange(n) * duration / n
         supports = {k: c for k, c in self.contacts.items() if k != limb}
         # The path's velocity at each tick and position at the next, in one call each.
         xdot_path = path.sample(t_local, 1)
         x_next = path.sample(t_local + duration / n)
+        met = True
+        res, lsw = [], []
         for k in range(n):
-            tick = self._tick_velocities(limb, xdot_path[k])
+            tick = self._tick_velocities(limb, xdot_path[k], alpha)
+            met = met and tick.status == "ok"
+            if tick.residual is not None:
+                res.append(tick.residual)
+                lsw.append(tick.swing_momentum)
             v = self._record(self.q, tick.xdot_b, tick.joint_velocities)
             q_next = pin.integrate(self.robot.model, self.q, v * (duration / n))
             targets = dict(supports)
             targets[limb] = x_next[k]
             q_next = self._ik_all(q_next, targets)
             if q_next is None:
-                return False
+                return False, False
             self.q = q_next
             self.t += duration / n
-        return True
+        if len(res) > 1:
+            spike = np.linalg.norm(np.diff(res, axis=0), axis=1).max()
+            met = met and spike <= QP_SPIKE * np.linalg.norm(np.diff(lsw, axis=0), axis=1).max()
+        return True, met
 
     # --- phases -------------------------------------------------------------------------
     def _stand(self, duration):
@@ -273,6 +328,8 @@ class PhasePlanner:
                     np.concatenate([lb.v_idx for lb in lb_all]),
                     self.commands, self.phases)
         plan.diagnostics = diagnose(robot, plan, self.swings, self.singular_threshold)
+        plan.diagnostics["alpha_applied"] = [{"t0": t0, "t1": t1, "alpha": a}
+                                             for t0, t1, a in self.alphas_applied]
         if self.verdict != "ok":
             plan.diagnostics["verdict"] = self.verdict
             plan.diagnostics["failure"] = self.failure

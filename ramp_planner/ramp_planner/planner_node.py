@@ -267,10 +267,13 @@ class Planner(Node):
     def _place(self, phase, t0: float):
         """The phase at its start time, its gripper commands queued, announced."""
         phase = phase.shifted(t0)
+        # ramp_qp: the lowest fraction it applied in the phase (below alpha where limits bind)
+        applied = [a["alpha"] for a in phase.plan.diagnostics.get("alpha_applied", [])]
         self._event("phase_start", phase=phase.index, what=phase.kind, limb=phase.limb,
                     t0=round(phase.t0, 6), plan_ms=round(self.plan_times_ms[-1], 3),
                     lrst_solve_ms=(None if phase.lrst_solve_ms is None
-                                   else round(phase.lrst_solve_ms, 3)))
+                                   else round(phase.lrst_solve_ms, 3)),
+                    alpha_applied=round(min(applied), 4) if applied else None)
         self.commands = sorted(self.commands + phase.commands)
         return phase
 
