@@ -1,5 +1,8 @@
 """Momentum distribution (eq. 5-8) and ramp_qp against Pinocchio's momentum and gripper
 velocities computed independently of the distribution code."""
+import subprocess
+import sys
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -217,3 +220,16 @@ def test_one_pass_kinematics_equal_the_foundation(robot):
             assert np.allclose(kin.jb[name], j_b, atol=1e-12)
             assert np.allclose(kin.jm[name], j_m, atol=1e-12)
             assert np.allclose(kin.hbm[name], h_bm[name], atol=1e-12)
+
+
+def test_ramp_qp_keeps_stdout_clean():
+    """qpOASES's licence banner (printed from C++ when a solver is built) stays out of a
+    planner's output; output printed around the build still arrives."""
+    code = ("from ramp_planner import distribution as D\n"
+            "from ramp_planner.robots import load_robot\n"
+            "print('before', flush=True)\n"
+            "D.qp_distributor(load_robot('dual_arm'))\n"
+            "print('after')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=120).stdout
+    assert out.split() == ["before", "after"]

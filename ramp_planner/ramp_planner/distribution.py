@@ -26,6 +26,9 @@ a residual that appears and vanishes within a few ticks is itself a reaction spi
 """
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import warnings
 import weakref
 from collections.abc import Mapping
@@ -280,6 +283,22 @@ def _manipulability(jm: np.ndarray) -> float:
     return float(np.prod(np.linalg.svd(jm, compute_uv=False)))
 
 
+@contextlib.contextmanager
+def _stdout_silenced():
+    """File descriptor 1 to /dev/null for the block: the PyPI casadi's qpOASES prints its
+    licence banner from C++ when a solver is built, whatever printLevel says (CasADi's
+    WITH_NO_QPOASES_BANNER is a build switch), into every planner's output."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 class QpDistributor:
     """The constrained MD of ``ramp_qp``: one qpOASES QP per tick, built once per robot."""
 
@@ -292,10 +311,11 @@ class QpDistributor:
         self.n_eq = 3 * len(self.names)
         self.m = self.n_eq + len(self.names)  # equalities, then a manipulability row per limb
         self.reg = regularisation
-        self.solver = ca.conic("ramp_qp", "qpoases",
-                               {"h": ca.Sparsity.dense(self.nx, self.nx),
-                                "a": ca.Sparsity.dense(self.m, self.nx)},
-                               {"printLevel": "none", "error_on_fail": False})
+        with _stdout_silenced():
+            self.solver = ca.conic("ramp_qp", "qpoases",
+                                   {"h": ca.Sparsity.dense(self.nx, self.nx),
+                                    "a": ca.Sparsity.dense(self.m, self.nx)},
+                                   {"printLevel": "none", "error_on_fail": False})
         self.data = robot.new_data()
 
     def _cols(self, name: str) -> slice:
