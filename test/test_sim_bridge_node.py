@@ -48,6 +48,7 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.latest, self.events, self.joints_after = {}, [], []
+        self.peak_force = {}  # limb -> largest |F| received since the last reset
         self.states = {}
         sub = self.node.create_subscription
         keep = lambda key: (lambda m: self.latest.__setitem__(key, m))  # noqa: E731
@@ -59,13 +60,19 @@ class Probe:
         sub(String, topics.EVENTS, lambda m: self.events.append(cv.event_from_msg(m)),
             qos.EVENTS)
         for lb in LIMBS:
-            sub(WrenchStamped, topics.gripper_wrench(lb), keep("wrench_" + lb), qos.STREAM)
+            sub(WrenchStamped, topics.gripper_wrench(lb),
+                lambda m, lb=lb: self._on_wrench(lb, m), qos.STREAM)
             sub(UInt8, topics.gripper_state(lb),
                 lambda m, lb=lb: self.states.__setitem__(lb, m.data), qos.LATCHED)
         self.pub_traj = self.node.create_publisher(JointTrajectory, topics.JOINT_TRAJECTORY,
                                                    qos.COMMAND)
         self.pub_grip = {lb: self.node.create_publisher(Bool, topics.gripper_command(lb),
                                                         qos.COMMAND) for lb in LIMBS}
+
+    def _on_wrench(self, limb, msg):
+        self.latest["wrench_" + limb] = msg
+        force = float(np.linalg.norm(cv.wrench_to_arrays(msg)[0]))
+        self.peak_force[limb] = max(self.peak_force.get(limb, 0.0), force)
 
     def _on_joints(self, msg):
         self.latest["joints"] = msg
@@ -148,13 +155,17 @@ def test_joint_states_follow_a_trajectory_and_bad_ones_are_rejected(bridge):
     goal = dict(start, lf_joint1=start["lf_joint1"] + 0.2, lf_joint2=start["lf_joint2"] + 0.3)
     mid = {n: (start[n] + goal[n]) / 2 for n in names}
     bridge.wait_for_subscribers(bridge.pub_traj)
+    at_rest = dict(bridge.peak_force)  # released and still: the springs' static level
+    bridge.peak_force.clear()
     bridge.pub_traj.publish(cv.joint_trajectory(
         names, [0.5, 1.0], [[mid[n] for n in names], [goal[n] for n in names]],
         [[(goal[n] - start[n]) / 1.0 for n in names], [0.0] * len(names)]))
     reached = lambda: all(abs(bridge.joints()[n] - goal[n]) < 0.01 for n in names)  # noqa
     bridge.wait_for(reached, "joint_states reaching the goal")
-    # the swing's reaction shows in the wrenches of the grasping grippers
-    assert np.linalg.norm(cv.wrench_to_arrays(bridge.latest["wrench_lh"])[0]) > 1e-4
+    # the swing's reaction shows in the wrenches of the grasping grippers, well above their
+    # level at rest; the released gripper carries none
+    for lb in ("lh", "rf", "rh"):
+        assert bridge.peak_force[lb] > 1e-3 and bridge.peak_force[lb] > 20 * at_rest[lb]
     assert np.all(cv.wrench_to_arrays(bridge.latest["wrench_lf"])[0] == 0.0)
 
     bad = [cv.joint_trajectory(["spider_joint"] + names[1:], [1.0], [[0.0] * len(names)]),
