@@ -5,6 +5,7 @@ import json
 import math
 import sys
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -308,3 +309,38 @@ def test_a_detached_support_stops_the_stepping(probe, tmp_path):
     assert kinds.index("detached") < kinds.index("hold")
     hold = next(e for e in probe.events if e["kind"] == "hold")
     assert "detached" in hold["reason"]
+
+
+def test_tunable_parameters_act_from_the_next_phase_and_fixed_ones_are_refused(hubrobo):
+    """``ros2 param set`` on a running planner: alpha, method, the LRST weights and the
+    monitor's thresholds take effect (the next planned phase uses them); the robot and the
+    gait's geometry are read-only, and a bad value is refused with its reason, changing
+    nothing."""
+    from rclpy.parameter import Parameter
+
+    from ramp_planner.planner_node import Planner
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = Planner(context=context)
+    try:
+        results = node.set_parameters([
+            Parameter("alpha", value=0.8), Parameter("method", value="ramp_qp"),
+            Parameter("w_force", value=2.0), Parameter("safety_fraction", value=0.5)])
+        assert all(r.successful for r in results), [r.reason for r in results]
+        assert node.schedule.weights.lin == 2.0 and node.monitor.safety_fraction == 0.5
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            phase = node.schedule.plan_next(hubrobo.stance_q(), 0.0)
+        assert (phase.plan.method, phase.plan.alpha) == ("ramp_qp", 0.8)
+        for param, reason in ((Parameter("method", value="fast"), "method must be one of"),
+                              (Parameter("alpha", value=1.5), "out of range"),
+                              (Parameter("robot", value="dual_arm"), "read-only"),
+                              (Parameter("stride", value=0.1), "read-only")):
+            (res,) = node.set_parameters([param])
+            assert not res.successful and reason in res.reason
+        assert (node.schedule.method, node.schedule.alpha) == ("ramp_qp", 0.8)
+        assert node.get_parameter("stride").value == 0.08
+    finally:
+        node.stop()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

@@ -194,3 +194,19 @@ def test_bad_parameters_stop_the_node_at_start(override, needle):
                          text=True, timeout=120)
     assert out.returncode != 0
     assert needle in out.stderr + out.stdout
+
+
+def test_parameters_are_refused_while_it_runs(bridge):
+    """Over DDS, as ``ros2 param set`` does it: the simulator is built from its parameters
+    at start-up, so a change while it runs is refused as read-only, not silently ignored."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    client = AsyncParameterClient(bridge.node, "sim_bridge")
+    bridge.wait_for(client.services_are_ready, "the parameter services")
+    future = client.set_parameters([Parameter("contact_stiffness", value=100.0)])
+    bridge.wait_for(future.done, "the set_parameters response")
+    (result,) = future.result().results
+    assert not result.successful and "read-only" in result.reason
+    future = client.get_parameters(["contact_stiffness"])
+    bridge.wait_for(future.done, "the get_parameters response")
+    assert future.result().values[0].double_value == 4000.0

@@ -2,15 +2,19 @@
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 
-def float_param(name: str, default: float, lo: float, hi: float, text: str):
-    """(name, default, descriptor) of a floating-point parameter in [lo, hi]."""
+def float_param(name: str, default: float, lo: float, hi: float, text: str,
+                read_only: bool = False):
+    """(name, default, descriptor) of a floating-point parameter in [lo, hi]; a read-only
+    one is set at start-up (command line, parameter file) and refused afterwards."""
     return name, float(default), ParameterDescriptor(
-        description=text, floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi)])
+        description=text, read_only=read_only,
+        floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi)])
 
 
-def int_param(name: str, default: int, lo: int, hi: int, text: str):
+def int_param(name: str, default: int, lo: int, hi: int, text: str, read_only: bool = False):
     return name, int(default), ParameterDescriptor(
-        description=text, integer_range=[IntegerRange(from_value=lo, to_value=hi)])
+        description=text, read_only=read_only,
+        integer_range=[IntegerRange(from_value=lo, to_value=hi)])
 
 
 def text_param(name: str, default: str, text: str, read_only: bool = True):

@@ -26,6 +26,7 @@ import pinocchio as pin
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
@@ -50,19 +51,29 @@ LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest 
 # swing paths blue and the base path pink, as in the paper's figures; reactions red
 BLUE, PINK, RED = (0.1, 0.3, 1.0, 1.0), (1.0, 0.4, 0.7, 1.0), (1.0, 0.1, 0.1, 1.0)
 
+# Read-only: the robot, the gait's geometry and timing, and the node's own timing, fixed at
+# start-up. The rest can be tuned while it runs (``ros2 param set /planner alpha 0.8``): the
+# planning ones act from the next planned phase on, the reaction monitor's at once.
 PARAMETERS = (
     text_param("robot", "hubrobo", f"robot model: {' | '.join(SPECS)}"),
-    text_param("method", "ramp", f"swing and distribution: {' | '.join(METHODS)}"),
+    text_param("method", "ramp", f"swing and distribution: {' | '.join(METHODS)}",
+               read_only=False),
     float_param("alpha", 0.5, 0.0, 1.0, "momentum distribution factor"),
-    float_param("stride", 0.08, 0.0, 0.3, "step length along +x, m"),
-    float_param("step_height", 0.04, 0.0, 0.2, "swing height above the start, m"),
-    float_param("lift", 0.01, 0.0, 0.05, "release lift and grasp lowering (HubRobo), m"),
-    float_param("swing_period", 1.5, 0.2, 20.0, "a leg phase (lifts included), s"),
+    float_param("stride", 0.08, 0.0, 0.3, "step length along +x, m", read_only=True),
+    float_param("step_height", 0.04, 0.0, 0.2, "swing height above the start, m",
+                read_only=True),
+    float_param("lift", 0.01, 0.0, 0.05, "release lift and grasp lowering (HubRobo), m",
+                read_only=True),
+    float_param("swing_period", 1.5, 0.2, 20.0, "a leg phase (lifts included), s",
+                read_only=True),
     float_param("grip_time", 0.1, 0.0, 5.0,
-                "a gripper's opening or closing: the limb stands still that long, s"),
-    float_param("base_move", 0.02, 0.0, 0.1, "base move between swings (HubRobo), m"),
-    float_param("base_period", 1.5, 0.2, 20.0, "duration of a base move, s"),
-    float_param("goal_distance", 0.40, 0.0, 10.0, "walk this far along +x (HubRobo), m"),
+                "a gripper's opening or closing: the limb stands still that long, s",
+                read_only=True),
+    float_param("base_move", 0.02, 0.0, 0.1, "base move between swings (HubRobo), m",
+                read_only=True),
+    float_param("base_period", 1.5, 0.2, 20.0, "duration of a base move, s", read_only=True),
+    float_param("goal_distance", 0.40, 0.0, 10.0, "walk this far along +x (HubRobo), m",
+                read_only=True),
     float_param("w_force", 1.0, 0.0, 1e4, "LRST weight of max|dL_lin/dt|"),
     float_param("w_moment", 1.0, 0.0, 1e4, "LRST weight of max|dL_ang/dt|"),
     float_param("w_hmax", 15.0, 0.0, 1e4, "LRST weight of |h - max z|"),
@@ -74,11 +85,13 @@ PARAMETERS = (
                 "slow down when a support tension passes this fraction of the holding force"),
     float_param("slowdown", 2.0, 1.0, 10.0, "time stretch of the rest of a phase on caution"),
     float_param("stale_timeout", 2.0, 0.05, 600.0, "hold when joint_states are older, wall s"),
-    float_param("start_delay", 0.2, 0.0, 60.0, "first phase this long after the state, s"),
-    float_param("rate", 50.0, 1.0, 1000.0, "control loop rate, Hz of the node's clock"),
+    float_param("start_delay", 0.2, 0.0, 60.0, "first phase this long after the state, s",
+                read_only=True),
+    float_param("rate", 50.0, 1.0, 1000.0, "control loop rate, Hz of the node's clock",
+                read_only=True),
     int_param("wait_for_subscribers", 1, 0, 100,
               "publish the first phase once this many subscribers take trajectories and events"
-              " (a recorder's too: DDS discovery can take seconds)"),
+              " (a recorder's too: DDS discovery can take seconds)", read_only=True),
 )
 
 
@@ -97,13 +110,9 @@ class Planner(Node):
             raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
         self.robot = load_robot(robot_name)
         gait = gait_for(robot_name, {name: get(name) for name, _, _ in PARAMETERS})
-        weights = LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"), get("w_hmean"))
         self.schedule = Schedule(self.robot, gait, method, get("alpha"),
-                                 get("goal_distance") if robot_name == "hubrobo" else None,
-                                 weights, manipulability_floor=get("manipulability_floor"))
-        self.monitor = ReactionMonitor(get("holding_force"), get("safety_fraction"),
-                                       self.robot.surface_normal)
-        self.slowdown, self.stale_timeout = get("slowdown"), get("stale_timeout")
+                                 get("goal_distance") if robot_name == "hubrobo" else None)
+        self._apply_tunables()  # the weights, the floor, the monitor
         self.start_delay = get("start_delay")
         self.wait_for_subscribers = get("wait_for_subscribers")
         self.limbs = self.robot.limb_names
@@ -138,6 +147,9 @@ class Planner(Node):
         self.plan_times_ms: list[float] = []
         self.create_timer(1.0 / get("rate"), self._tick)
         self.create_timer(0.5, self._publish_diagnostics)
+        # after the declarations: rclpy itself refuses read-only names and values out of range
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
         # Planning takes a good part of a second: it runs in a thread of its own, so that the
         # loop keeps sending gripper commands on time and the node's clock stays current.
         self._lock = threading.Lock()
@@ -147,6 +159,31 @@ class Planner(Node):
         self._worker = threading.Thread(target=self._planning_loop, name="planning",
                                         daemon=True)
         self._worker.start()
+
+    def _apply_tunables(self) -> None:
+        """The tunable parameters into the schedule (its next phase) and the monitor."""
+        get = lambda n: self.get_parameter(n).value  # noqa: E731
+        sched = self.schedule
+        sched.method, sched.alpha = get("method"), get("alpha")
+        sched.weights = LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"),
+                                    get("w_hmean"))
+        sched.floor = get("manipulability_floor")
+        self.monitor = ReactionMonitor(get("holding_force"), get("safety_fraction"),
+                                       self.robot.surface_normal)
+        self.slowdown, self.stale_timeout = get("slowdown"), get("stale_timeout")
+
+    def _check_parameters(self, params) -> SetParametersResult:
+        for p in params:
+            if p.name == "method" and p.value not in METHODS:
+                return SetParametersResult(
+                    successful=False,
+                    reason=f"method must be one of {', '.join(METHODS)}, not {p.value!r}")
+        return SetParametersResult(successful=True)
+
+    def _on_parameters_set(self, params) -> None:
+        self._apply_tunables()
+        changed = ", ".join(f"{p.name} = {p.value}" for p in params)
+        self.get_logger().info(f"set {changed} (planning ones act from the next phase on)")
 
     def stop(self) -> None:
         self._stop.set()

@@ -11,6 +11,7 @@ messages and calls the core; nothing physical happens here.
 from __future__ import annotations
 
 import collections
+import functools
 import sys
 import threading
 import time
@@ -36,7 +37,10 @@ from trajectory_msgs.msg import JointTrajectory
 from .simulator import G0, SimParams, Simulator
 
 
-_float, _int = float_param, int_param  # the table below reads better short
+# All read-only: the simulator is built from them at start-up, so a change while it runs
+# is refused (with rclpy's "read-only" reason) rather than silently ignored.
+_float = functools.partial(float_param, read_only=True)  # the table below reads better short
+_int = functools.partial(int_param, read_only=True)
 
 
 PARAMETERS = (
