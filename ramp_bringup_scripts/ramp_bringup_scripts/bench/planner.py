@@ -71,6 +71,12 @@ def lab_cost_function(robot, limb, n, period, weights, penalty=1e3):
     return ca.Function("lab_cost", [ca.vertcat(a3, a4), start, goal, h, rot, pos, rest], [cost])
 
 
+def _timed(f) -> float:
+    tic = time.perf_counter()
+    f()
+    return time.perf_counter() - tic
+
+
 def ipopt_floor_s(repeats: int = 50) -> tuple[float, int]:
     """IPOPT's own floor through CasADi, with LRST's options: the median wall time of a
     two-variable quadratic with one linear row (a few iterations; the solve's fixed costs
@@ -163,6 +169,16 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
               f"{np.degrees(s['limit_margin']):.1f} deg")
     print(f"  lab's FD cost at the optima: BOBYQA {float(f(x_bob, *args)):.5f}, "
           f"LRST {float(f(np.concatenate([res.swing.points[3], res.swing.points[4]]), *args)):.5f}")
+    # The exact derivatives alone: one Jacobian of the relaxed problem's rows, all samples.
+    problem = lrst.lrst_problem(robot, limb, n)
+    jac = problem.relaxed.get_function("nlp_jac_g")
+    x_opt = np.concatenate([res.swing.points[3], res.swing.points[4], [0.5], np.ones(4)])
+    p_opt = problem.params(start, goal, height, period, q, weights)
+    jac(x_opt, p_opt)
+    t_jac = min(_timed(lambda: jac(x_opt, p_opt)) for _ in range(50))
+    print(f"  one exact Jacobian over the {n + 1} samples: {t_jac * 1e3:.2f} ms "
+          f"({t_jac / t_eval:.0f} BOBYQA evaluations): a solver that needs even one is at "
+          f"most {t_bob / t_jac:.1f}x faster than BOBYQA")
     t_floor, floor_iters = ipopt_floor_s()
     print(f"  IPOPT's floor: a 2-variable quadratic, LRST's options, {floor_iters} iterations, "
           f"{t_floor * 1e3:.2f} ms; a speedup of 20 needs LRST in {t_bob / 20 * 1e3:.2f} ms, "
