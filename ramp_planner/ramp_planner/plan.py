@@ -223,7 +223,8 @@ class PhasePlanner:
             self.t += duration / n
         if len(res) > 1:
             spike = np.linalg.norm(np.diff(res, axis=0), axis=1).max()
-            met = met and spike <= QP_SPIKE * np.linalg.norm(np.diff(lsw, axis=0), axis=1).max()
+            swing = np.linalg.norm(np.diff(lsw, axis=0), axis=1).max()
+            met = met and spike <= QP_SPIKE * swing + 1e-9  # (the QP's own rounding)
         return True, met
 
     # --- phases -------------------------------------------------------------------------
