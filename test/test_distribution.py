@@ -125,6 +125,12 @@ def test_ramp_qp_respects_speed_limits_and_degrades_gracefully(hubrobo):
                   for n in hubrobo.limb_names}
     v_sw = M.velocity_vector(hubrobo, q, np.zeros(6), swing_only)
     assert np.allclose(tick.swing_momentum, M.total_momentum(hubrobo, q, v_sw), atol=1e-9)
+    # At alpha = 0.5 the target leaves half the swing limb's momentum: the residual is the
+    # total beyond it.
+    half = D.qp_distributor(hubrobo).tick(q, sw, xdot_sw, alpha=0.5, dt=0.01)
+    total_half = totals(hubrobo, q, half)[1]
+    assert np.allclose(half.residual, total_half - 0.5 * half.swing_momentum, atol=1e-9)
+    assert np.linalg.norm(half.residual) > 1e-6  # the limits bind here too
 
 
 def test_ramp_qp_manipulability_floor_limits_the_decrease(hubrobo):

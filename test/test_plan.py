@@ -175,9 +175,11 @@ def test_ramp_qp_walks_where_full_distribution_hits_a_limit(hubrobo):
         fmd = P.plan_crawl(hubrobo, method="ramp", alpha=1.0)
     assert fmd.diagnostics["verdict"] == "joint_limit" and fmd.t[-1] < CrawlGait().cycle_time
     assert within_limits(hubrobo, fmd)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # neither a QP failure nor a flag
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         qp = P.plan_crawl(hubrobo, method="ramp_qp", alpha=1.0)
+    # neither a QP failure nor a flag; only segments where alpha backed off (each swing's)
+    assert caught and all("falls short of alpha 1" in str(w.message) for w in caught)
     assert qp.ok and qp.t[-1] == pytest.approx(CrawlGait().cycle_time)
     assert within_limits(hubrobo, qp) and support_drift(hubrobo, qp) < 1e-3
     for lb in hubrobo.limbs.values():
@@ -200,9 +202,9 @@ def test_ramp_qp_backs_off_smoothly_where_the_limits_bind(dual_arm, dual_plans, 
     spike well above the baseline's; ramp_qp lowers the fraction for the whole swing instead
     and stays at or below PMD's peak, inside every speed limit."""
     assert dual_plans[("ramp", 1.0)].diagnostics["verdict"] == "speed_limit"
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
+    with pytest.warns(RuntimeWarning, match="falls short of alpha 1") as caught:
         qp = P.plan_single_step(dual_arm, method="ramp_qp", alpha=1.0)
+    assert len(caught) == 1  # nothing from the passes it threw away
     assert qp.ok and within_limits(dual_arm, qp)
     for lb in dual_arm.limbs.values():
         assert np.all(np.abs(qp.v[:, lb.v_idx]) <= lb.velocity_limit + 1e-9)
@@ -212,7 +214,7 @@ def test_ramp_qp_backs_off_smoothly_where_the_limits_bind(dual_arm, dual_plans, 
         peak_force(dual_arm, dual_plans[("ramp", 0.5)])
     assert peak_force(dual_arm, qp) <= pmd * 1.05 < bl
     # The same QP without backing off (a residual of any rate accepted): the spike.
-    monkeypatch.setattr(P, "QP_SPIKE", np.inf)
+    monkeypatch.setattr(P, "QP_SPIKE", 1e12)
     greedy = P.plan_single_step(dual_arm, method="ramp_qp", alpha=1.0)
     assert greedy.diagnostics["alpha_applied"][0]["alpha"] == 1.0
     assert peak_force(dual_arm, greedy) > 2 * bl

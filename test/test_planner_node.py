@@ -327,7 +327,7 @@ def test_tunable_parameters_act_from_the_next_phase_and_fixed_ones_are_refused(h
             Parameter("alpha", value=0.8), Parameter("method", value="ramp_qp"),
             Parameter("w_force", value=2.0), Parameter("safety_fraction", value=0.5)])
         assert all(r.successful for r in results), [r.reason for r in results]
-        assert node.schedule.weights.lin == 2.0 and node.monitor.safety_fraction == 0.5
+        assert node.schedule.settings.weights.lin == 2.0 and node.monitor.safety_fraction == 0.5
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             phase = node.schedule.plan_next(hubrobo.stance_q(), 0.0)
@@ -338,7 +338,8 @@ def test_tunable_parameters_act_from_the_next_phase_and_fixed_ones_are_refused(h
                               (Parameter("stride", value=0.1), "read-only")):
             (res,) = node.set_parameters([param])
             assert not res.successful and reason in res.reason
-        assert (node.schedule.method, node.schedule.alpha) == ("ramp_qp", 0.8)
+        cfg = node.schedule.settings
+        assert (cfg.method, cfg.alpha) == ("ramp_qp", 0.8)
         assert node.get_parameter("stride").value == 0.08
     finally:
         node.stop()

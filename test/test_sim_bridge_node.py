@@ -49,6 +49,7 @@ class Probe:
         self.executor.add_node(self.node)
         self.latest, self.events, self.joints_after = {}, [], []
         self.peak_force = {}  # limb -> largest |F| received since the last reset
+        self.wrench_count = {}  # limb -> wrenches received since the last reset
         self.states = {}
         sub = self.node.create_subscription
         keep = lambda key: (lambda m: self.latest.__setitem__(key, m))  # noqa: E731
@@ -73,6 +74,7 @@ class Probe:
         self.latest["wrench_" + limb] = msg
         force = float(np.linalg.norm(cv.wrench_to_arrays(msg)[0]))
         self.peak_force[limb] = max(self.peak_force.get(limb, 0.0), force)
+        self.wrench_count[limb] = self.wrench_count.get(limb, 0) + 1
 
     def _on_joints(self, msg):
         self.latest["joints"] = msg
@@ -155,7 +157,12 @@ def test_joint_states_follow_a_trajectory_and_bad_ones_are_rejected(bridge):
     goal = dict(start, lf_joint1=start["lf_joint1"] + 0.2, lf_joint2=start["lf_joint2"] + 0.3)
     mid = {n: (start[n] + goal[n]) / 2 for n in names}
     bridge.wait_for_subscribers(bridge.pub_traj)
-    at_rest = dict(bridge.peak_force)  # released and still: the springs' static level
+    # released and still: the springs' static level over a window of fresh samples
+    bridge.peak_force.clear()
+    bridge.wrench_count.clear()
+    bridge.wait_for(lambda: all(bridge.wrench_count.get(lb, 0) >= 10 for lb in LIMBS),
+                    "ten wrenches of every gripper at rest")
+    at_rest = dict(bridge.peak_force)
     bridge.peak_force.clear()
     bridge.pub_traj.publish(cv.joint_trajectory(
         names, [0.5, 1.0], [[mid[n] for n in names], [goal[n] for n in names]],

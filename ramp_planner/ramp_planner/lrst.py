@@ -41,6 +41,7 @@ from . import kinematics as K
 from .robots import Robot
 from .swing import BezierSwing, ViaPointSwing, baseline_swing, check_swing_inputs
 from .compiled import compile_function
+from .momentum import row_groups
 from .symbolic import SymbolicLimb, base_pose, rest_mass_moment
 
 SAMPLE_DT = 0.01  # s, the lab's cost sampling
@@ -115,12 +116,6 @@ def sample_function(sym: SymbolicLimb) -> ca.Function:
                        ["x", "xd", "xdd", "R", "p", "rest"], ["ldot", "phi", "c"])
 
 
-def _split_rows(robot: Robot) -> tuple[list[int], list[int]]:
-    """Indices of the linear and angular rows of a momentum in robot.rows."""
-    rows = list(robot.rows)
-    return [i for i, r in enumerate(rows) if r < 3], [i for i, r in enumerate(rows) if r >= 3]
-
-
 class LrstProblem:
     """The cached IPOPT problems of one (robot, limb, N): the full one, and a relaxed one
     without the joint-limit, reach and floor rows (5 (N+1) of its 8 (N+1) + 4 rows).
@@ -143,7 +138,7 @@ class LrstProblem:
         s = np.arange(n + 1) / n
         b0, b1, b2 = (bezier.bernstein(bezier.LRST_DEGREE, s, k) for k in (0, 1, 2))
         self.normal = robot.surface_normal
-        lin, ang = _split_rows(robot)
+        lin, ang = row_groups(robot)
 
         a3, a4, s_star = sx.sym("a3", 3), sx.sym("a4", 3), sx.sym("s_star")
         eps = sx.sym("eps", 4)  # s_lin, s_ang, e_max, e_mean
@@ -219,7 +214,7 @@ class LrstProblem:
         a3, a4 = bezier.lrst_initial_guess(start, goal, height, self.normal)
         x0 = np.concatenate([a3, a4, [0.5], np.zeros(4)])
         ldot, _, _, z = (np.array(v) for v in self.profile(x0, p))
-        lin, ang = _split_rows(self.robot)
+        lin, ang = row_groups(self.robot)
         x0[7:] = [np.sqrt((ldot[lin] ** 2).sum(0).max()) * 1.01 + 1e-9,
                   np.sqrt((ldot[ang] ** 2).sum(0).max()) * 1.01 + 1e-9,
                   abs(height - z.max()) + 1e-9, abs(height - z.mean()) + 1e-9]
@@ -289,7 +284,7 @@ def score_swing(robot: Robot, q: np.ndarray, limb: str, swing, height: float,
     ldot, phi, c = (np.array(v) for v in fmap(x.T, xd.T, xdd.T, np.tile(rot, (1, n + 1)),
                                               np.tile(pos[:, None], (1, n + 1)),
                                               np.tile(rest[:, None], (1, n + 1))))
-    lin, ang = _split_rows(robot)
+    lin, ang = row_groups(robot)
     z = (x - x[0]) @ robot.surface_normal
     terms = {"max_dl_lin": float(np.sqrt((ldot[lin] ** 2).sum(0)).max()),
              "max_dl_ang": float(np.sqrt((ldot[ang] ** 2).sum(0)).max()),

@@ -14,6 +14,12 @@ from .kinematics import base_velocity_map
 from .robots import Robot
 
 
+def row_groups(robot: Robot) -> tuple[list[int], list[int]]:
+    """Indices of the linear and of the angular rows of a momentum (robot.rows order)."""
+    rows = list(robot.rows)
+    return [i for i, r in enumerate(rows) if r < 3], [i for i, r in enumerate(rows) if r >= 3]
+
+
 def momentum_matrices(robot: Robot, q: np.ndarray, data=None
                       ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(H_b, {limb: H_bm}) of eq. (1) at configuration q: (nb x nb) and (nb x 3) each."""

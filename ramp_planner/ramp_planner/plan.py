@@ -39,7 +39,7 @@ METHODS = ("bl", "ramp", "ramp_qp")
 # ramp_qp's segment fraction (PhasePlanner._follow): a pass meets its target if the momentum
 # the QP leaves beyond (1 - alpha) L_sw changes from tick to tick by at most this fraction of
 # the swing momentum's own largest change (the reaction it adds, against the swing's own);
-# bisection to alpha / 2^6.
+# bisection to alpha / 2^6, or 0.
 QP_SPIKE = 0.25
 QP_BISECTIONS = 6
 
@@ -160,41 +160,71 @@ class PhasePlanner:
         """Integrate the distribution along ``path`` of the swing limb for ``duration``;
         False if IK failed.
 
-        ramp_qp: where the limits bind, the QP leaves some momentum; if that residual
-        changes from tick to tick by more than QP_SPIKE of the swing momentum's own largest
-        change, the segment is planned again with a lower fraction: the largest constant one
-        <= alpha whose pass stays within it, by bisection (QP_BISECTIONS halvings). Removing
-        all the momentum until a speed limit binds, then suddenly much less, is a reaction
-        spike above the baseline's (3x on the dual-arm robot at alpha 1); a constant fraction
-        keeps the total momentum (1 - alpha') L_sw as smooth as the swing."""
+        ramp_qp: where the limits bind, the QP leaves some momentum. A pass at alpha falls
+        short if that residual changes from tick to tick by more than QP_SPIKE of the swing
+        momentum's own largest change (linear and angular rows apart), if a tick's QP fails
+        or if IK fails; the segment is then planned again at a lower constant fraction, by
+        bisection on [0, alpha] (QP_BISECTIONS halvings: the largest fraction that passed,
+        0 (the baseline) if none did), with a warning. Removing all the momentum until a
+        speed limit binds, then suddenly much less, is a reaction spike above the
+        baseline's (3x on the dual-arm robot at alpha 1); a constant fraction keeps the total
+        momentum (1 - alpha') L_sw as smooth as the swing. Only the kept pass's warnings are
+        raised."""
         alpha = self.alpha
         if self.qp is None or alpha == 0.0:
             return self._integrate(limb, path, duration, alpha)[0]
         mark = self._mark()
-        ok, met = self._integrate(limb, path, duration, alpha)
-        if met:
-            self.alphas_applied.append((mark[1], self.t, alpha))
-            return ok
-        lo, hi, last = 0.0, alpha, alpha
-        for _ in range(QP_BISECTIONS):
-            last = 0.5 * (lo + hi)
+        kept = self._pass(limb, path, duration, alpha)
+        if not kept[1]:
+            lo, hi, kept = 0.0, alpha, None
+            for _ in range(QP_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                self._rewind(mark)
+                result = self._pass(limb, path, duration, mid)
+                if result[1]:
+                    lo, kept = mid, (result, self._mark(), self._rows_since(mark))
+                else:
+                    hi = mid
             self._rewind(mark)
-            ok, met = self._integrate(limb, path, duration, last)
-            lo, hi = (last, hi) if met else (lo, last)
-        if last != lo:
-            self._rewind(mark)
-            ok, _ = self._integrate(limb, path, duration, lo)
-        self.alphas_applied.append((mark[1], self.t, lo))
-        return ok
+            if kept is None:
+                kept = self._pass(limb, path, duration, 0.0)
+            else:
+                kept, end, rows = kept
+                self._restore(end, rows)
+            warnings.warn(f"ramp_qp: {limb}'s segment at {mark[1]:.2f} s falls short of alpha "
+                          f"{alpha:g} (limits bind); planned at alpha {lo:g}", RuntimeWarning,
+                          stacklevel=2)
+            alpha = lo
+        for w in kept[2]:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        self.alphas_applied.append((mark[1], self.t, alpha))
+        return kept[0]
+
+    def _pass(self, limb, path, duration, alpha):
+        """(IK held, target met, the pass's warnings, not yet raised) of one pass."""
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            ok, met = self._integrate(limb, path, duration, alpha)
+        return ok, met, caught
 
     def _mark(self):
         return (self.q.copy(), self.t, len(self.rows_t), self.verdict, self.failure)
+
+    def _rows_since(self, mark):
+        n = mark[2]
+        return [rows[n:] for rows in (self.rows_t, self.rows_q, self.rows_v, self.rows_xb)]
 
     def _rewind(self, mark):
         self.q, self.t, n = mark[0].copy(), mark[1], mark[2]
         for rows in (self.rows_t, self.rows_q, self.rows_v, self.rows_xb):
             del rows[n:]
         self.verdict, self.failure = mark[3], mark[4]
+
+    def _restore(self, end, rows):
+        """Back to the end of a pass recorded by _mark and _rows_since."""
+        for dest, src in zip((self.rows_t, self.rows_q, self.rows_v, self.rows_xb), rows):
+            dest.extend(src)
+        self.q, self.t, self.verdict, self.failure = end[0].copy(), end[1], end[3], end[4]
 
     def _integrate(self, limb, path, duration, alpha) -> tuple[bool, bool]:
         """(IK held throughout, ramp_qp met its target) of one pass at alpha."""
@@ -222,9 +252,12 @@ class PhasePlanner:
             self.q = q_next
             self.t += duration / n
         if len(res) > 1:
-            spike = np.linalg.norm(np.diff(res, axis=0), axis=1).max()
-            swing = np.linalg.norm(np.diff(lsw, axis=0), axis=1).max()
-            met = met and spike <= QP_SPIKE * swing + 1e-9  # (the QP's own rounding)
+            d_res, d_sw = np.diff(res, axis=0), np.diff(lsw, axis=0)
+            for rows in M.row_groups(self.robot):  # N s and N m s apart
+                spike = np.linalg.norm(d_res[:, rows], axis=1).max()
+                swing = np.linalg.norm(d_sw[:, rows], axis=1).max()
+                scale = np.abs(np.asarray(lsw)[:, rows]).max()
+                met = met and spike <= QP_SPIKE * swing + 1e-9 * scale  # (QP rounding)
         return True, met
 
     # --- phases -------------------------------------------------------------------------
@@ -383,8 +416,7 @@ def diagnose(robot: Robot, plan: Plan, swings, singular_threshold: float) -> dic
     mom = np.array([pin.computeCentroidalMomentum(model, data, plan.q[k], plan.v[k]).vector
                     for k in range(n)]).reshape(n, 6)[:, robot.rows]
     ldot = np.gradient(mom, plan.t, axis=0) if n > 1 else np.zeros_like(mom)
-    lin = [i for i, r in enumerate(robot.rows) if r < 3]
-    ang = [i for i, r in enumerate(robot.rows) if r >= 3]
+    lin, ang = M.row_groups(robot)
     names = robot.limb_names
     lbs = [robot.limbs[name] for name in names]
     speed = {name: float(np.max(np.abs(plan.v[:, lb.v_idx]) / lb.velocity_limit))

@@ -38,12 +38,14 @@ from std_msgs.msg import Bool, String, UInt8
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from .distribution import qp_distributor
 from .gait import gait_for
 from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
 from .robots import SPECS, load_robot
-from .schedule import Schedule, slow_rest, slowed_time, start_of_next, stitch, stitch_base
+from .schedule import (PlanSettings, Schedule, slow_rest, slowed_time, start_of_next, stitch,
+                       stitch_base)
 from .state import configuration
 
 SLOWDOWN_BLEND = 0.2  # s of plan time over which a slowdown eases in (schedule.slowed_time)
@@ -113,6 +115,9 @@ class Planner(Node):
         self.schedule = Schedule(self.robot, gait, method, get("alpha"),
                                  get("goal_distance") if robot_name == "hubrobo" else None)
         self._apply_tunables()  # the weights, the floor, the monitor
+        # ramp_qp's solver built now, before the threads start (its build silences stdout),
+        # whatever the method: it may be switched to ramp_qp while the node runs
+        qp_distributor(self.robot)
         self.start_delay = get("start_delay")
         self.wait_for_subscribers = get("wait_for_subscribers")
         self.limbs = self.robot.limb_names
@@ -163,11 +168,11 @@ class Planner(Node):
     def _apply_tunables(self) -> None:
         """The tunable parameters into the schedule (its next phase) and the monitor."""
         get = lambda n: self.get_parameter(n).value  # noqa: E731
-        sched = self.schedule
-        sched.method, sched.alpha = get("method"), get("alpha")
-        sched.weights = LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"),
-                                    get("w_hmean"))
-        sched.floor = get("manipulability_floor")
+        # one reference swapped whole: the planning thread never sees half a change
+        self.schedule.settings = PlanSettings(
+            get("method"), get("alpha"),
+            LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"), get("w_hmean")),
+            get("manipulability_floor"))
         self.monitor = ReactionMonitor(get("holding_force"), get("safety_fraction"),
                                        self.robot.surface_normal)
         self.slowdown, self.stale_timeout = get("slowdown"), get("stale_timeout")
@@ -183,7 +188,8 @@ class Planner(Node):
     def _on_parameters_set(self, params) -> None:
         self._apply_tunables()
         changed = ", ".join(f"{p.name} = {p.value}" for p in params)
-        self.get_logger().info(f"set {changed} (planning ones act from the next phase on)")
+        self.get_logger().info(f"set {changed}; a planning one acts from the next phase "
+                               "planned from now on (the one after any phase already queued)")
 
     def stop(self) -> None:
         self._stop.set()

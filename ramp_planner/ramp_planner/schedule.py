@@ -27,6 +27,16 @@ from .robots import Robot
 from .state import fit_base
 
 
+@dataclass(frozen=True)
+class PlanSettings:
+    """What a user may tune between phases; replaced whole, never changed in place."""
+
+    method: str
+    alpha: float
+    weights: LrstWeights = LrstWeights()
+    floor: float = 0.0  # ramp_qp's manipulability floor
+
+
 @dataclass
 class Phase:
     """One planned phase at its absolute start time ``t0``."""
@@ -70,9 +80,9 @@ class Schedule:
                  dt: float = 0.01, singular_threshold: float = 0.02,
                  manipulability_floor: float = 0.0):
         gait.validate(robot.limbs)
-        self.robot, self.gait, self.method, self.alpha = robot, gait, method, alpha
-        self.weights, self.dt = weights, dt
-        self.singular_threshold, self.floor = singular_threshold, manipulability_floor
+        self.robot, self.gait, self.dt = robot, gait, dt
+        self.singular_threshold = singular_threshold
+        self.settings = PlanSettings(method, alpha, weights, manipulability_floor)
         self.direction = unit_direction(gait.direction)
         if isinstance(gait, CrawlGait):
             if goal_distance is None or not (math.isfinite(goal_distance) and goal_distance > 0):
@@ -105,8 +115,9 @@ class Schedule:
         q_start = self.robot.check_configuration(q_start, "phase start")
         if self.base0 is None:
             self.base0 = self.robot.base_placement(q_start)
-        planner = PhasePlanner(self.robot, self.method, self.alpha, self.dt, q_start,
-                               self.weights, self.singular_threshold, self.floor)
+        cfg = self.settings  # read once: a caller may swap it (tuning) while this plans
+        planner = PhasePlanner(self.robot, cfg.method, cfg.alpha, self.dt, q_start,
+                               cfg.weights, self.singular_threshold, cfg.floor)
         g = self.gait
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")

@@ -18,7 +18,7 @@ import casadi as ca
 import nlopt
 import numpy as np
 
-from ramp_planner import bezier, distribution, kinematics, lrst, plan
+from ramp_planner import bezier, distribution, kinematics, lrst, momentum, plan
 from ramp_planner.gait import CrawlGait
 from ramp_planner.compiled import compile_function
 from ramp_planner.robots import load_robot
@@ -60,8 +60,7 @@ def lab_cost_function(robot, limb, n, period, weights, penalty=1e3):
     mom_f = ca.Function("mom", [rot, pos, rest, ph, phd], [sym.momentum(rot, pos, rest, ph, phd)])
     mom = ca.horzcat(*[mom_f(rot, pos, rest, phi[:, k], phid[:, k]) for k in range(n + 1)])
     ldot = _fd(mom, dt)
-    lin = [i for i, r in enumerate(robot.rows) if r < 3]
-    ang = [i for i, r in enumerate(robot.rows) if r >= 3]
+    lin, ang = momentum.row_groups(robot)
     z = ((xs - ca.repmat(start, 1, n + 1)).T @ ca.DM(robot.surface_normal)).T
     w = weights.vector()
     cost = (w[0] * ca.mmax(ca.sqrt(ca.sum1(ldot[lin, :] ** 2)))
@@ -78,7 +77,7 @@ def _timed(f) -> float:
 
 
 def ipopt_floor_s(repeats: int = 50) -> tuple[float, int]:
-    """IPOPT's own floor through CasADi, with LRST's options: the median wall time of a
+    """IPOPT's own floor through CasADi, with LRST's options: the least wall time of a
     two-variable quadratic with one linear row (a few iterations; the solve's fixed costs
     dominate). No LRST solve by IPOPT can take less, so t_BOBYQA / floor bounds the speedup
     any IPOPT formulation of LRST can reach on this machine."""
@@ -86,12 +85,8 @@ def ipopt_floor_s(repeats: int = 50) -> tuple[float, int]:
     solver = ca.nlpsol("floor", "ipopt", {"x": x, "f": ca.sumsqr(x - 1), "g": x[0] + x[1]},
                        {**lrst.IPOPT_OPTIONS, "expand": True})
     solver(x0=[0.5, 0.2], lbg=-10, ubg=1)
-    times = []
-    for _ in range(repeats):
-        tic = time.perf_counter()
-        solver(x0=[0.5, 0.2], lbg=-10, ubg=1)
-        times.append(time.perf_counter() - tic)
-    return statistics.median(times), int(solver.stats()["iter_count"])
+    best = min(_timed(lambda: solver(x0=[0.5, 0.2], lbg=-10, ubg=1)) for _ in range(repeats))
+    return best, int(solver.stats()["iter_count"])
 
 
 def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
