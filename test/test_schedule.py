@@ -166,3 +166,23 @@ def test_the_next_start_keeps_the_held_grippers_where_they_are_measured(hubrobo,
     assert fit < 0.2 * guess and guess > 1e-3
     for lb in hubrobo.limbs.values():  # the joints are still the plan's
         assert np.allclose(q[lb.q_idx], plan.q[-1][lb.q_idx])
+
+
+def test_prepare_builds_every_lrst_problem_the_gait_needs(hubrobo, dual_arm):
+    """After prepare(), planning the whole gait builds no LRST problem of its own (the planner
+    node prepares before its first phase: a first build compiles C, seconds a limb)."""
+    from ramp_planner import lrst
+    for robot, gait in ((hubrobo, CrawlGait()), (dual_arm, SingleStep())):
+        cache = lrst._CACHE.setdefault(robot, {})
+        cache.clear()
+        schedule = Schedule(robot, gait, "ramp", 0.5,
+                            goal_distance=0.08 if robot is hubrobo else None)
+        schedule.prepare()
+        built = dict(cache)
+        assert built and len(built) == (len(gait.order) if robot is hubrobo else 1)
+        q, t = robot.stance_q(), 0.0
+        while not schedule.done:
+            phase = schedule.plan_next(q, t)
+            q, t = phase.plan.q[-1], phase.t1
+        assert cache.keys() == built.keys()
+        assert all(cache[k] is built[k] for k in built)

@@ -39,9 +39,9 @@ METHODS = ("bl", "ramp", "ramp_qp")
 # ramp_qp's segment fraction (PhasePlanner._follow): a pass meets its target if the momentum
 # the QP leaves beyond (1 - alpha) L_sw changes from tick to tick by at most this fraction of
 # the swing momentum's own largest change (the reaction it adds, against the swing's own);
-# bisection to alpha / 2^6, or 0.
+# bisection to alpha / 2^4 (5 passes at most: planning stays well inside a phase), or 0.
 QP_SPIKE = 0.25
-QP_BISECTIONS = 6
+QP_BISECTIONS = 4
 
 
 @dataclass

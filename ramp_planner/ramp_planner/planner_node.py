@@ -261,6 +261,9 @@ class Planner(Node):
         """Plan the first phase from the measured state, then each next one from the measured
         state predicted where the running phase ends (schedule.start_of_next); place and
         publish it."""
+        self.problem = "preparing the LRST solvers"
+        self.schedule.prepare()  # not in the middle of the gait (a first build compiles C)
+        self.problem = ""
         while not self._stop.is_set():
             self._wake.wait(timeout=0.5)
             self._wake.clear()

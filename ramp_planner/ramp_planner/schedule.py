@@ -21,7 +21,7 @@ import pinocchio as pin
 
 from . import kinematics as K
 from .gait import CrawlGait, SingleStep, unit_direction
-from .lrst import LrstWeights
+from .lrst import LrstWeights, lrst_problem, n_samples
 from .plan import Plan, PhasePlanner
 from .robots import Robot
 from .state import fit_base
@@ -98,6 +98,14 @@ class Schedule:
             self.steps = [("leg", gait.limb, 0)]
         self.next_index = 0
         self.base0: pin.SE3 | None = None
+
+    def prepare(self) -> None:
+        """Build (or load from the disk cache) the LRST problem of every limb the gait swings.
+        The first build on a machine compiles C, seconds a limb: better before the first
+        phase than in the middle of the gait, with the robot waiting for its next plan."""
+        limbs = self.gait.order if isinstance(self.gait, CrawlGait) else (self.gait.limb,)
+        for limb in limbs:
+            lrst_problem(self.robot, limb, n_samples(self.gait.swing_time))
 
     @property
     def done(self) -> bool:
