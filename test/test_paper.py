@@ -21,6 +21,15 @@ def test_longest_scenarios_go_first():
     assert order[0] == "hubrobo_pmd"
 
 
+def test_hubrobo_runs_never_overlap():
+    from ramp_bringup_scripts.paper import next_to_start
+    queue = ["hubrobo_qp", "hubrobo_bl", "dual_arm_bl"]
+    assert next_to_start(queue, []) == 0
+    assert next_to_start(queue, ["hubrobo_pmd"]) == 2  # the dual-arm run, not a second walk
+    assert next_to_start(queue[:2], ["hubrobo_pmd"]) is None
+    assert next_to_start(queue, ["dual_arm_qp"]) == 0
+
+
 def test_two_runs_side_by_side_stay_apart(tmp_path):
     out = tmp_path / "paper"
     names = ["dual_arm_bl", "dual_arm_lrst"]

@@ -4,7 +4,7 @@
 
 Each scenario is its own run_scenario process group; a few run at once, each on a
 ROS_DOMAIN_ID of its own so that their topics never meet, the longest (HubRobo, a minute of
-simulated walking at real time) first. Progress goes to the console, each run's own console
+simulated walking at real time) first, and never two HubRobo runs at once (ONE_AT_A_TIME). Progress goes to the console, each run's own console
 to OUT/<scenario>.log. Then ``report`` over every run folder writes OUT/report/ (report.md,
 Fig. 5 and Fig. 6) and OUT/paper.json collects the summaries. A run that ends in a
 detachment or a singularity is a result, not a failure; the exit status is non-zero only if
@@ -39,6 +39,22 @@ def longest_first(names: list[str]) -> list[str]:
     return sorted(names, key=lambda n: -load_scenario(n).timeout_s)
 
 
+# Robots whose runs go one at a time: HubRobo's closed loop (four legs' streams at real time,
+# and its planner) takes most of a core, and two side by side on a 2-core machine starved the
+# planner's loop until a gripper release went out 0.2 s late (beyond grip_time) and a support
+# leg lifted with its gripper still closed.
+ONE_AT_A_TIME = frozenset({"hubrobo"})
+
+
+def next_to_start(queue: list[str], running: list[str]) -> int | None:
+    """Index in ``queue`` of the first scenario that may start beside ``running``, or None."""
+    busy = {load_scenario(n).robot for n in running} & ONE_AT_A_TIME
+    for i, name in enumerate(queue):
+        if load_scenario(name).robot not in busy:
+            return i
+    return None
+
+
 def _last_line(path: Path) -> str:
     try:
         lines = path.read_text(errors="replace").strip().splitlines()
@@ -63,7 +79,10 @@ def run_all(names: list[str], out: Path, jobs: int, log=print) -> dict[str, dict
     with ProcessGroup(out / "logs") as procs:
         while queue or running:
             while queue and free:
-                name, domain = queue.pop(0), free.pop(0)
+                k = next_to_start(queue, list(running))
+                if k is None:
+                    break
+                name, domain = queue.pop(k), free.pop(0)
                 env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
                 procs.start(name, executable("ramp_bringup_scripts", "run_scenario")
                             + ["--scenario", name, "--out", str(out / name)], env=env)
