@@ -186,3 +186,32 @@ def test_prepare_builds_every_lrst_problem_the_gait_needs(hubrobo, dual_arm):
             q, t = phase.plan.q[-1], phase.t1
         assert cache.keys() == built.keys()
         assert all(cache[k] is built[k] for k in built)
+
+
+def test_a_remote_schedule_plans_what_the_schedule_plans(hubrobo):
+    """worker.RemoteSchedule (the planner node's: the phases planned in a child process)
+    gives the same phases as a Schedule, keeps the bookkeeping, reports a failure in the
+    child as an error naming it, and stops its process."""
+    from ramp_planner.schedule import PlanSettings
+    from ramp_planner.worker import RemoteSchedule
+    local = Schedule(hubrobo, CrawlGait(), "ramp", 0.5, goal_distance=0.08)
+    remote = RemoteSchedule("hubrobo", CrawlGait(), "ramp", 0.5, goal_distance=0.08)
+    try:
+        remote.prepare()
+        q, t = hubrobo.stance_q(), 0.0
+        for _ in range(2):  # a leg phase, then a base phase
+            want, got = local.plan_next(q, t), remote.plan_next(q, t)
+            assert (got.index, got.kind, got.limb, got.t0) == (want.index, want.kind,
+                                                               want.limb, want.t0)
+            assert np.allclose(got.plan.q, want.plan.q) and np.allclose(got.plan.v, want.plan.v)
+            assert got.commands == want.commands
+            q, t = want.plan.q[-1], want.t1
+        assert remote.next_index == 2 and remote.base0 == local.base0
+        remote.settings = PlanSettings("ramp_qp", 0.8)  # the next phase uses it
+        remote.next_index = 0  # (as the node re-plans after a slowdown)
+        assert remote.plan_next(hubrobo.stance_q(), 0.0).plan.alpha == 0.8
+        with pytest.raises(RuntimeError, match="planning failed.*phase start"):
+            remote.plan_next(np.zeros(3), 0.0)
+    finally:
+        remote.close()
+    assert not remote._proc.is_alive()

@@ -38,15 +38,15 @@ from std_msgs.msg import Bool, String, UInt8
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from .distribution import qp_distributor
 from .gait import gait_for
 from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
 from .robots import SPECS, load_robot
-from .schedule import (PlanSettings, Schedule, slow_rest, slowed_time, start_of_next, stitch,
+from .schedule import (PlanSettings, slow_rest, slowed_time, start_of_next, stitch,
                        stitch_base)
 from .state import configuration
+from .worker import RemoteSchedule
 
 SLOWDOWN_BLEND = 0.2  # s of plan time over which a slowdown eases in (schedule.slowed_time)
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
@@ -112,12 +112,11 @@ class Planner(Node):
             raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
         self.robot = load_robot(robot_name)
         gait = gait_for(robot_name, {name: get(name) for name, _, _ in PARAMETERS})
-        self.schedule = Schedule(self.robot, gait, method, get("alpha"),
-                                 get("goal_distance") if robot_name == "hubrobo" else None)
+        # the phases are planned in a child process (worker.py): planning holds the GIL
+        self.schedule = RemoteSchedule(robot_name, gait, method, get("alpha"),
+                                       get("goal_distance") if robot_name == "hubrobo"
+                                       else None)
         self._apply_tunables()  # the weights, the floor, the monitor
-        # ramp_qp's solver built now, before the threads start (its build silences stdout),
-        # whatever the method: it may be switched to ramp_qp while the node runs
-        qp_distributor(self.robot)
         self.start_delay = get("start_delay")
         self.wait_for_subscribers = get("wait_for_subscribers")
         self.limbs = self.robot.limb_names
@@ -195,6 +194,7 @@ class Planner(Node):
         self._stop.set()
         self._wake.set()
         self._worker.join(timeout=30.0)
+        self.schedule.close()
 
     # --- inputs ------------------------------------------------------------------------------
     def _on_joints(self, msg: JointState) -> None:
@@ -262,7 +262,12 @@ class Planner(Node):
         state predicted where the running phase ends (schedule.start_of_next); place and
         publish it."""
         self.problem = "preparing the LRST solvers"
-        self.schedule.prepare()  # not in the middle of the gait (a first build compiles C)
+        try:
+            self.schedule.prepare()  # not in the middle of the gait (a first build compiles C)
+        except RuntimeError as exc:
+            self.get_logger().error(str(exc))
+            self._hold(str(exc).splitlines()[0], kind="error")
+            return
         self.problem = ""
         while not self._stop.is_set():
             self._wake.wait(timeout=0.5)
@@ -298,7 +303,12 @@ class Planner(Node):
     def _plan(self, q):
         """Plan the schedule's next phase (placed later); on a flagged plan, hold and say so."""
         wall = time.perf_counter()
-        phase = self.schedule.plan_next(q, 0.0)
+        try:
+            phase = self.schedule.plan_next(q, 0.0)
+        except RuntimeError as exc:  # the planning process failed or died: say so, hold
+            self.get_logger().error(str(exc))
+            self._hold(str(exc).splitlines()[0], kind="error")
+            return None
         self.plan_times_ms.append(1e3 * (time.perf_counter() - wall))
         for w in phase.warnings:
             self.get_logger().warning(w)

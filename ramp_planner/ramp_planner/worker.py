@@ -1,0 +1,141 @@
+"""A Schedule whose phases are planned in a child process.
+
+Planning (CasADi, Pinocchio, numpy) holds Python's GIL for tens of milliseconds at a time;
+in the planner node's own process that delayed its control loop (gripper commands, the
+reaction monitor) by up to 80 ms, most of the 0.1 s a gripper is given to open. In a child
+process the node's loop only waits on a pipe while a phase is planned.
+
+RemoteSchedule has the interface the node uses (plan_next, prepare, done, settings,
+next_index, base0, steps); it keeps the bookkeeping itself and sends each request with it,
+so that the child's Schedule plans exactly the phase the parent asks for.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import signal
+import threading
+import traceback
+
+from .gait import CrawlGait, SingleStep
+from .robots import load_robot
+from .schedule import Phase, PlanSettings, Schedule
+
+_JOIN_S = 5.0  # a child that does not stop within this after the request is terminated
+
+
+def _serve(conn, robot_name: str, gait, settings: PlanSettings, goal_distance) -> None:
+    """The child: a Schedule of its own, one request at a time until None (or the parent's
+    end: the pipe closes). A Ctrl-C reaches the whole process group; the parent decides."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    schedule = Schedule(load_robot(robot_name), gait, settings.method, settings.alpha,
+                        goal_distance)
+    while True:
+        try:
+            request = conn.recv()
+        except EOFError:  # the parent is gone
+            return
+        if request is None:
+            return
+        op, args = request
+        try:
+            if op == "prepare":
+                schedule.prepare()
+                result = None
+            else:  # "plan_next"
+                q_start, t0, cfg, next_index, base0 = args
+                schedule.settings, schedule.next_index, schedule.base0 = cfg, next_index, base0
+                result = (schedule.plan_next(q_start, t0), schedule.base0)
+            conn.send(("ok", result))
+        except Exception as exc:  # noqa: BLE001 - the parent re-raises it with the traceback
+            conn.send(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+
+
+class RemoteSchedule:
+    """schedule.Schedule's phases, planned in a child process (spawned, not forked: the
+    parent runs DDS threads)."""
+
+    def __init__(self, robot_name: str, gait: CrawlGait | SingleStep, method: str,
+                 alpha: float, goal_distance: float | None = None):
+        # the same validation and bookkeeping as the child's, in this process, at once
+        self._local = Schedule(load_robot(robot_name), gait, method, alpha, goal_distance)
+        context = multiprocessing.get_context("spawn")
+        self._conn, child = context.Pipe()
+        self._proc = context.Process(
+            target=_serve, args=(child, robot_name, gait, self._local.settings, goal_distance),
+            name="ramp-planning", daemon=True)
+        self._proc.start()
+        child.close()
+        self._pipe_lock = threading.Lock()  # one request and its answer at a time
+
+    # the bookkeeping, kept here
+    @property
+    def settings(self) -> PlanSettings:
+        return self._local.settings
+
+    @settings.setter
+    def settings(self, value: PlanSettings) -> None:
+        self._local.settings = value
+
+    @property
+    def next_index(self) -> int:
+        return self._local.next_index
+
+    @next_index.setter
+    def next_index(self, value: int) -> None:
+        self._local.next_index = value
+
+    @property
+    def base0(self):
+        return self._local.base0
+
+    @property
+    def steps(self):
+        return self._local.steps
+
+    @property
+    def done(self) -> bool:
+        return self._local.done
+
+    # the work, done there
+    def _call(self, op: str, *args):
+        with self._pipe_lock:
+            if not self._proc.is_alive():
+                raise RuntimeError("the planning process has exited "
+                                   f"(code {self._proc.exitcode})")
+            self._conn.send((op, args))
+            try:
+                status, result = self._conn.recv()
+            except EOFError:
+                raise RuntimeError("the planning process exited while planning") from None
+        if status == "error":
+            raise RuntimeError(f"planning failed in the planning process: {result}")
+        return result
+
+    def prepare(self) -> None:
+        self._call("prepare")
+
+    def plan_next(self, q_start, t0: float) -> Phase | None:
+        if self.done:
+            return None
+        local = self._local
+        phase, base0 = self._call("plan_next", q_start, t0, local.settings, local.next_index,
+                                  local.base0)
+        local.base0 = base0
+        local.next_index = phase.index + 1
+        return phase
+
+    def close(self) -> None:
+        if self._proc.is_alive():
+            # a request still under way (a first build compiling): no goodbye, terminate it
+            if self._pipe_lock.acquire(timeout=1.0):
+                try:
+                    self._conn.send(None)
+                except (BrokenPipeError, OSError):
+                    pass
+                finally:
+                    self._pipe_lock.release()
+                self._proc.join(_JOIN_S)
+            if self._proc.is_alive():
+                self._proc.terminate()
+                self._proc.join(_JOIN_S)
+        self._conn.close()
