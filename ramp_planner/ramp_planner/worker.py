@@ -50,6 +50,16 @@ def _serve(conn, robot_name: str, gait, settings: PlanSettings, goal_distance) -
             conn.send(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
 
 
+def _kept(name: str, writable: bool = False) -> property:
+    """An attribute of RemoteSchedule's local Schedule (its bookkeeping)."""
+    def get(self):
+        return getattr(self._local, name)
+
+    def put(self, value):
+        setattr(self._local, name, value)
+    return property(get, put if writable else None, doc=f"the local Schedule's {name}")
+
+
 class RemoteSchedule:
     """schedule.Schedule's phases, planned in a child process (spawned, not forked: the
     parent runs DDS threads)."""
@@ -68,33 +78,11 @@ class RemoteSchedule:
         self._pipe_lock = threading.Lock()  # one request and its answer at a time
 
     # the bookkeeping, kept here
-    @property
-    def settings(self) -> PlanSettings:
-        return self._local.settings
-
-    @settings.setter
-    def settings(self, value: PlanSettings) -> None:
-        self._local.settings = value
-
-    @property
-    def next_index(self) -> int:
-        return self._local.next_index
-
-    @next_index.setter
-    def next_index(self, value: int) -> None:
-        self._local.next_index = value
-
-    @property
-    def base0(self):
-        return self._local.base0
-
-    @property
-    def steps(self):
-        return self._local.steps
-
-    @property
-    def done(self) -> bool:
-        return self._local.done
+    settings = _kept("settings", writable=True)  # the tuning: sent with every request
+    next_index = _kept("next_index", writable=True)  # set back by the node to plan again
+    base0 = _kept("base0")
+    steps = _kept("steps")
+    done = _kept("done")
 
     # the work, done there
     def _call(self, op: str, *args):
