@@ -153,7 +153,12 @@ def fake_robot(probe, names, positions):
     msg = JointState(name=names, position=positions)
     o = Odometry()
     o.pose.pose.position.z, o.pose.pose.orientation.w = 0.11, 1.0
-    return lambda: (js.publish(msg), odom.publish(o))
+
+    def publish():
+        js.publish(msg)
+        odom.publish(o)
+    publish.states = dict(zip(("lf", "lh", "rh", "rf"), states))  # to change a gripper's
+    return publish
 
 
 @pytest.mark.parametrize("what,names,positions", [
@@ -345,3 +350,48 @@ def test_tunable_parameters_act_from_the_next_phase_and_fixed_ones_are_refused(h
         node.stop()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.parametrize("opens_after", [0.35, None])
+def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo, opens_after):
+    """The gripper handshake, with a fake robot whose lh gripper is slow to open (after
+    0.35 s, 0.1 s being planned) or never opens (it grasps at once): the planner holds the
+    leg (pause events) until the gripper reports open, then goes on; one that never opens
+    makes it hold with an error once gripper_timeout has passed."""
+    from std_msgs.msg import Bool
+    q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
+    commands = []  # (wall time, grasp?) of the lh commands
+    probe.node.create_subscription(Bool, topics.gripper_command("lh"),
+                                   lambda m: commands.append((time.monotonic(), m.data)),
+                                   qos.COMMAND)
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=bl",
+                                   "wait_for_subscribers:=1", "gripper_timeout:=1.0"))
+        publish = fake_robot(probe, list(hubrobo.joint_names), q)
+        state = [1]
+
+        def step():
+            publish()
+            release = next((t for t, grasp in commands if not grasp), None)
+            want = 1 if commands and commands[-1][1] else (
+                0 if release is not None and opens_after is not None
+                and time.monotonic() - release >= opens_after else state[0])
+            if want != state[0]:
+                state[0] = want
+                publish.states["lh"].publish(UInt8(data=want))
+            # phase 2 is planned once phase 0 (lh's leg phase) has ended
+            return any(e["kind"] == "error" or (e["kind"] == "phase_start" and e["phase"] == 2)
+                       for e in probe.events)
+        probe.wait_for(step, "the handshake's outcome", timeout=120, procs=procs)
+    kinds = [e["kind"] for e in probe.events]
+    pauses = [e for e in probe.events if e["kind"] == "pause"]
+    assert commands and pauses and all(p["limb"] == "lh" for p in pauses)
+    if opens_after is None:
+        error = next(e for e in probe.events if e["kind"] == "error")
+        assert "gripper lh did not open" in error["reason"]
+        released_at = pauses[0]["t"] - pauses[0]["waiting_s"]  # the release's due time
+        assert 0.95 <= error["t"] - released_at <= 1.2 and len(pauses) >= 5
+    else:
+        assert "error" not in kinds
+        # it waited about as long as the gripper took, a grip_time (0.1 s) at a time
+        assert 0.25 <= pauses[-1]["waiting_s"] <= opens_after + 0.1

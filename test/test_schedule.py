@@ -146,6 +146,26 @@ def test_a_slowdown_eases_in_and_keeps_the_path(hubrobo, crawl_phases):
 
 
 
+def test_a_pause_holds_the_pose_while_a_gripper_opens(hubrobo, crawl_phases):
+    from ramp_planner.schedule import pause_rest
+    plan = crawl_phases[0].plan  # a leg phase: release, grip_time standing still, lift ...
+    release = next(t for t, limb, what in plan.gripper_commands if what == "release")
+    cut, delay = release + 0.06, 0.25  # inside the standstill (grip_time 0.1 s)
+    paused = pause_rest(plan, cut, delay)
+    assert np.array_equal(paused.q, plan.q) and np.array_equal(paused.v, plan.v)
+    assert np.all(np.diff(paused.t) > 0)
+    assert paused.t[-1] - plan.t[-1] == pytest.approx(delay)
+    # the samples either side of the gap hold one pose at rest: the limb waits, then lifts
+    k = int(np.searchsorted(plan.t, cut, side="right"))
+    assert paused.t[k] - paused.t[k - 1] == pytest.approx(plan.t[k] - plan.t[k - 1] + delay)
+    assert np.allclose(plan.q[k], plan.q[k - 1]) and np.allclose(plan.v[[k - 1, k]], 0.0)
+    grasp_before = next(t for t, _, what in plan.gripper_commands if what == "grasp")
+    grasp_after = next(t for t, _, what in paused.gripper_commands if what == "grasp")
+    assert grasp_after == pytest.approx(grasp_before + delay)
+    with pytest.raises(ValueError, match="delay"):
+        pause_rest(plan, cut, -1.0)
+
+
 def test_the_next_start_keeps_the_held_grippers_where_they_are_measured(hubrobo,
                                                                         crawl_phases):
     """Joints that lag their plan: the predicted start puts the holding grippers at their

@@ -10,7 +10,8 @@ class GripperState(IntEnum):
     DETACHED = 2
 
 
-# Kinds of ramp/events (a JSON object each, {"t", "kind", ...}).
+# Kinds of ramp/events (a JSON object each, {"t", "kind", ...}); the last three are the
+# planner's reactions: a slower swing, a wait for a gripper (the handshake), stop stepping.
 EVENT_KINDS = ("phase_start", "grasped", "released", "grasp_failed", "detached", "singularity",
                "joint_limit", "goal_reached", "timeout", "error",
-               "slowdown", "hold")  # the planner's reactions: slower swing; stop stepping
+               "slowdown", "pause", "hold")

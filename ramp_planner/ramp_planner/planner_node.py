@@ -7,8 +7,10 @@ It waits for joint_states, odom and every gripper's state; then, phase by phase 
 it plans from where the running phase will leave the robot (its joints' end; the measured base
 moved as the phase still plans to move it, then fitted to the grippers that hold the surface),
 and publishes
-the rest of the running phase joined to the next one, before it is due. Gripper commands go
-out at their times. Reaction-aware: when a support gripper's tension passes
+the rest of the running phase joined to the next one, before it is due; the phases are
+planned in a child process (worker.py). Gripper commands go out at their times, and a limb
+moves on only once its gripper reports what it was told (else the plan waits, up to
+``gripper_timeout``). Reaction-aware: when a support gripper's tension passes
 ``safety_fraction`` of ``holding_force`` it slows the rest of the running phase (``slowdown``);
 a detached support, a flagged plan (singular, joint limit) or stale joint states (older than
 ``stale_timeout`` wall seconds) make it hold where the robot is, with an event and an ERROR
@@ -43,11 +45,12 @@ from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
 from .robots import SPECS, load_robot
-from .schedule import (PlanSettings, slow_rest, slowed_time, start_of_next, stitch,
+from .schedule import (PlanSettings, pause_rest, slow_rest, slowed_time, start_of_next, stitch,
                        stitch_base)
 from .state import configuration
 from .worker import RemoteSchedule
 
+GRIP_MARGIN = 0.04  # s before a limb's motion at which its gripper must have done it
 SLOWDOWN_BLEND = 0.2  # s of plan time over which a slowdown eases in (schedule.slowed_time)
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
 # swing paths blue and the base path pink, as in the paper's figures; reactions red
@@ -87,6 +90,8 @@ PARAMETERS = (
                 "slow down when a support tension passes this fraction of the holding force"),
     float_param("slowdown", 2.0, 1.0, 10.0, "time stretch of the rest of a phase on caution"),
     float_param("stale_timeout", 2.0, 0.05, 600.0, "hold when joint_states are older, wall s"),
+    float_param("gripper_timeout", 1.0, 0.05, 60.0,
+                "hold when a gripper has not opened (or grasped) this long after its command, s"),
     float_param("start_delay", 0.2, 0.0, 60.0, "first phase this long after the state, s",
                 read_only=True),
     float_param("rate", 50.0, 1.0, 1000.0, "control loop rate, Hz of the node's clock",
@@ -118,6 +123,10 @@ class Planner(Node):
                                        else None)
         self._apply_tunables()  # the weights, the floor, the monitor
         self.start_delay = get("start_delay")
+        self.grip_time = get("grip_time")
+        # limb -> (the command's due time, the state it asks for, when to look): a limb moves
+        # on only once its gripper has done it (GRIP_MARGIN before the motion would start)
+        self._awaiting: dict[str, tuple[float, int, float]] = {}
         self.wait_for_subscribers = get("wait_for_subscribers")
         self.limbs = self.robot.limb_names
 
@@ -175,6 +184,7 @@ class Planner(Node):
         self.monitor = ReactionMonitor(get("holding_force"), get("safety_fraction"),
                                        self.robot.surface_normal)
         self.slowdown, self.stale_timeout = get("slowdown"), get("stale_timeout")
+        self.gripper_timeout = get("gripper_timeout")
 
     def _check_parameters(self, params) -> SetParametersResult:
         for p in params:
@@ -239,9 +249,9 @@ class Planner(Node):
                 self._hold(self.problem, kind="hold")
             return
         self.problem = ""
-        self._send_commands(now)
         with self._lock:
-            if self._watch_reactions(now):
+            self._send_commands(now)
+            if self._await_grippers(now) or self._watch_reactions(now):
                 return
         self._measured = (q, now)
         with self._lock:
@@ -360,8 +370,45 @@ class Planner(Node):
 
     def _send_commands(self, now: float) -> None:
         while self.commands and self.commands[0][0] <= now:
-            _, limb, what = self.commands.pop(0)
+            due, limb, what = self.commands.pop(0)
             self.pub_grip[limb].publish(Bool(data=what == "grasp"))
+            if self.grip_time > 0:  # (with no grip time there is no standstill to wait in)
+                want = GripperState.GRASPING if what == "grasp" else GripperState.OPEN
+                self._awaiting[limb] = (due, want, due + self.grip_time - GRIP_MARGIN)
+
+    def _await_grippers(self, now: float) -> bool:
+        """The gripper handshake: a limb lifts (or the robot moves on after a grasp) only once
+        its gripper reports what it was told. The command goes out grip_time before the motion
+        (the limb standing still meanwhile); if, just before the motion, the gripper has not
+        done it (a late command, a slow gripper, a failed grasp), the rest of the plan is held
+        where it is for one more grip_time, again and again up to gripper_timeout, then the
+        robot holds. True if it now holds."""
+        for limb, (due, want, look) in list(self._awaiting.items()):
+            if self._states.get(limb) == want:
+                del self._awaiting[limb]
+            elif now >= due + self.gripper_timeout:
+                del self._awaiting[limb]
+                verb = "grasp" if want == GripperState.GRASPING else "open"
+                self._hold(f"gripper {limb} did not {verb} within {self.gripper_timeout:g} s "
+                           "of its command", kind="error")
+                return True
+            elif now >= look and self.current is not None:
+                self._pause(now, self.grip_time)
+                self._awaiting[limb] = (due, want, now + self.grip_time)
+                self._event("pause", limb=limb, delay_s=round(self.grip_time, 6),
+                            waiting_s=round(now - due, 6))
+        return False
+
+    def _pause(self, now: float, delay: float) -> None:
+        """Hold the rest of the running phase (and the next one) where it is for delay s."""
+        cur = self.current
+        offset = cur.plan.t[0] - cur.t0  # absolute time -> the plan's time
+        self.current = dataclasses.replace(cur, plan=pause_rest(cur.plan, now + offset, delay))
+        if self.following is not None:
+            self.following = self.following.shifted(self.following.t0 + delay)
+        self.commands = [(tc + delay if tc > now else tc, limb, what)
+                         for tc, limb, what in self.commands]
+        self._publish()
 
     def _watch_reactions(self, now: float) -> bool:
         """React to the support grippers' tension; True if the robot is now held."""

@@ -234,6 +234,19 @@ def slowed_time(t, cut: float, factor: float, blend: float) -> np.ndarray:
     return t + extra
 
 
+def pause_rest(plan: Plan, cut: float, delay: float) -> Plan:
+    """``plan`` held where it is for ``delay`` s at plan time ``cut``: every sample and
+    gripper command after ``cut`` later by ``delay`` (a copy). The same motion only where the
+    plan stands still around ``cut``, as while a gripper opens or closes (grip_time): the
+    samples either side of the gap then hold one pose at zero velocity."""
+    if not (np.isfinite(delay) and delay >= 0):
+        raise ValueError(f"delay must be >= 0, not {delay}")
+    later = plan.t > cut
+    return Plan(**{**plan.__dict__, "t": np.where(later, plan.t + delay, plan.t),
+                   "gripper_commands": [(t + delay if t > cut else t, limb, what)
+                                        for t, limb, what in plan.gripper_commands]})
+
+
 def slow_rest(plan: Plan, cut: float, factor: float, blend: float = 0.2) -> Plan:
     """``plan`` slowed by ``factor`` after plan time ``cut`` (slowed_time): the same path,
     its samples later, its velocities lower by the local rate (a copy)."""
