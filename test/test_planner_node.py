@@ -368,9 +368,12 @@ def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo,
         procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=bl",
                                    "wait_for_subscribers:=1", "gripper_timeout:=1.0"))
         publish = fake_robot(probe, list(hubrobo.joint_names), q)
-        state = [1]
+        state, last = [1], [0.0]
 
         def step():
+            if time.monotonic() - last[0] < 0.01:  # the fake robot at 100 Hz, not flat out
+                return False
+            last[0] = time.monotonic()
             publish()
             release = next((t for t, grasp in commands if not grasp), None)
             want = 1 if commands and commands[-1][1] else (
@@ -390,7 +393,8 @@ def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo,
         error = next(e for e in probe.events if e["kind"] == "error")
         assert "gripper lh did not open" in error["reason"]
         released_at = pauses[0]["t"] - pauses[0]["waiting_s"]  # the release's due time
-        assert 0.95 <= error["t"] - released_at <= 1.2 and len(pauses) >= 5
+        # gripper_timeout (1 s) after it should have opened (grip_time, 0.1 s, after the command)
+        assert 1.05 <= error["t"] - released_at <= 1.3 and len(pauses) >= 5
     else:
         assert "error" not in kinds
         # it waited about as long as the gripper took, a grip_time (0.1 s) at a time

@@ -34,7 +34,8 @@ from .scenarios import Scenario, load_scenario
 # The planner's parameters a scenario may set (others in its planner section are refused).
 PLANNER_KEYS = {"stride", "step_height", "lift", "swing_period", "base_move", "base_period",
                 "goal_distance", "grip_time", "manipulability_floor", "w_force", "w_moment",
-                "w_hmax", "w_hmean", "safety_fraction", "slowdown", "stale_timeout"}
+                "w_hmax", "w_hmean", "safety_fraction", "slowdown", "stale_timeout",
+                "gripper_timeout"}
 SIM_KEYS = {"real_time_factor", "contact_stiffness", "contact_damping", "holding_force",
             "gravity", "grasp_tolerance", "physics_rate", "publish_rate"}
 TERMINAL = set(events.OUTCOMES) | {"hold"}

@@ -289,8 +289,8 @@ def _stdout_silenced():
     """File descriptor 1 to /dev/null for the block: the PyPI casadi's qpOASES prints its
     licence banner from C++ when a solver is built, whatever printLevel says (CasADi's
     WITH_NO_QPOASES_BANNER is a build switch), into every planner's output. The planner
-    node builds its solver before its threads start, so nothing else writes meanwhile;
-    where fd 1 cannot be redirected (closed), the block runs as it is."""
+    node plans in a single-threaded child process (worker.py), so nothing else of it writes
+    meanwhile; where fd 1 cannot be redirected (closed), the block runs as it is."""
     if sys.stdout is not None:
         sys.stdout.flush()
     try:

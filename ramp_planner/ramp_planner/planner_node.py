@@ -50,7 +50,7 @@ from .schedule import (PlanSettings, pause_rest, slow_rest, slowed_time, start_o
 from .state import configuration
 from .worker import RemoteSchedule
 
-GRIP_MARGIN = 0.04  # s before a limb's motion at which its gripper must have done it
+GRIP_MARGIN = 0.04  # s before a limb's motion at which its gripper must have done it (min)
 SLOWDOWN_BLEND = 0.2  # s of plan time over which a slowdown eases in (schedule.slowed_time)
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
 # swing paths blue and the base path pink, as in the paper's figures; reactions red
@@ -91,7 +91,7 @@ PARAMETERS = (
     float_param("slowdown", 2.0, 1.0, 10.0, "time stretch of the rest of a phase on caution"),
     float_param("stale_timeout", 2.0, 0.05, 600.0, "hold when joint_states are older, wall s"),
     float_param("gripper_timeout", 1.0, 0.05, 60.0,
-                "hold when a gripper has not opened (or grasped) this long after its command, s"),
+                "hold when a gripper has not opened (or grasped) this long after grip_time, s"),
     float_param("start_delay", 0.2, 0.0, 60.0, "first phase this long after the state, s",
                 read_only=True),
     float_param("rate", 50.0, 1.0, 1000.0, "control loop rate, Hz of the node's clock",
@@ -124,6 +124,9 @@ class Planner(Node):
         self._apply_tunables()  # the weights, the floor, the monitor
         self.start_delay = get("start_delay")
         self.grip_time = get("grip_time")
+        # a gripper must have done it this long before its limb moves: two ticks of the loop
+        # (never more than half the standstill)
+        self._grip_margin = min(max(GRIP_MARGIN, 2.0 / get("rate")), 0.5 * self.grip_time)
         # limb -> (the command's due time, the state it asks for, when to look): a limb moves
         # on only once its gripper has done it (GRIP_MARGIN before the motion would start)
         self._awaiting: dict[str, tuple[float, int, float]] = {}
@@ -203,8 +206,16 @@ class Planner(Node):
     def stop(self) -> None:
         self._stop.set()
         self._wake.set()
+        self.schedule.close()  # first: a long first build would hold the thread's join
         self._worker.join(timeout=30.0)
-        self.schedule.close()
+
+    def _planning_failed(self, exc: Exception) -> None:
+        """The planning thread's hold on an error (not while the node shuts down)."""
+        if self._stop.is_set():
+            return
+        self.get_logger().error(f"{type(exc).__name__}: {exc}")
+        with self._lock:
+            self._hold(str(exc).splitlines()[0], kind="error")
 
     # --- inputs ------------------------------------------------------------------------------
     def _on_joints(self, msg: JointState) -> None:
@@ -275,8 +286,7 @@ class Planner(Node):
         try:
             self.schedule.prepare()  # not in the middle of the gait (a first build compiles C)
         except RuntimeError as exc:
-            self.get_logger().error(str(exc))
-            self._hold(str(exc).splitlines()[0], kind="error")
+            self._planning_failed(exc)
             return
         self.problem = ""
         while not self._stop.is_set():
@@ -316,8 +326,7 @@ class Planner(Node):
         try:
             phase = self.schedule.plan_next(q, 0.0)
         except RuntimeError as exc:  # the planning process failed or died: say so, hold
-            self.get_logger().error(str(exc))
-            self._hold(str(exc).splitlines()[0], kind="error")
+            self._planning_failed(exc)
             return None
         self.plan_times_ms.append(1e3 * (time.perf_counter() - wall))
         for w in phase.warnings:
@@ -325,8 +334,9 @@ class Planner(Node):
         if phase.verdict != "ok":
             kind = {"singular": "singularity", "joint_limit": "joint_limit"}.get(phase.verdict,
                                                                                "hold")
-            self._hold(f"phase {phase.index} ({phase.kind} {phase.limb or ''}) is flagged "
-                       f"{phase.verdict}", kind=kind)
+            with self._lock:
+                self._hold(f"phase {phase.index} ({phase.kind} {phase.limb or ''}) is flagged "
+                           f"{phase.verdict}", kind=kind)
             return None
         return phase
 
@@ -374,7 +384,7 @@ class Planner(Node):
             self.pub_grip[limb].publish(Bool(data=what == "grasp"))
             if self.grip_time > 0:  # (with no grip time there is no standstill to wait in)
                 want = GripperState.GRASPING if what == "grasp" else GripperState.OPEN
-                self._awaiting[limb] = (due, want, due + self.grip_time - GRIP_MARGIN)
+                self._awaiting[limb] = (due, want, due + self.grip_time - self._grip_margin)
 
     def _await_grippers(self, now: float) -> bool:
         """The gripper handshake: a limb lifts (or the robot moves on after a grasp) only once
@@ -383,32 +393,56 @@ class Planner(Node):
         done it (a late command, a slow gripper, a failed grasp), the rest of the plan is held
         where it is for one more grip_time, again and again up to gripper_timeout, then the
         robot holds. True if it now holds."""
+        paused = False
         for limb, (due, want, look) in list(self._awaiting.items()):
+            verb = "grasp" if want == GripperState.GRASPING else "open"
             if self._states.get(limb) == want:
                 del self._awaiting[limb]
-            elif now >= due + self.gripper_timeout:
+            elif now >= due + self.grip_time + self.gripper_timeout:
                 del self._awaiting[limb]
-                verb = "grasp" if want == GripperState.GRASPING else "open"
                 self._hold(f"gripper {limb} did not {verb} within {self.gripper_timeout:g} s "
-                           "of its command", kind="error")
+                           "of when it should have", kind="error")
                 return True
-            elif now >= look and self.current is not None:
-                self._pause(now, self.grip_time)
-                self._awaiting[limb] = (due, want, now + self.grip_time)
-                self._event("pause", limb=limb, delay_s=round(self.grip_time, 6),
-                            waiting_s=round(now - due, 6))
+            elif now >= look:
+                # the next look a grip_time on from this one, not from now: the plan moved by
+                # exactly that, so a late tick must not eat into the margin pause by pause
+                self._awaiting[limb] = (due, want, look + self.grip_time)
+                if paused:  # one pause a tick holds every limb
+                    continue
+                held = self._pause(now, self.grip_time)
+                if held is None:  # the limb is moving already: stop everything, say why
+                    self._hold(f"gripper {limb} did not {verb} before its limb moved",
+                               kind="error")
+                    return True
+                if held:
+                    paused = True
+                    self._event("pause", limb=limb, delay_s=round(self.grip_time, 6),
+                                waiting_s=round(now - due, 6))
         return False
 
-    def _pause(self, now: float, delay: float) -> None:
-        """Hold the rest of the running phase (and the next one) where it is for delay s."""
+    def _pause(self, now: float, delay: float) -> bool | None:
+        """Hold the rest of the running phase (and the next one) where it is for delay s.
+        False if nothing is left to hold back (the gait's last grasp, its phase over); None
+        if the robot is not standing still at ``now`` (a pause would stop it mid-motion)."""
         cur = self.current
-        offset = cur.plan.t[0] - cur.t0  # absolute time -> the plan's time
-        self.current = dataclasses.replace(cur, plan=pause_rest(cur.plan, now + offset, delay))
+        if cur is None or (self.following is None and cur.t1 <= now + 1e-3):
+            return False
+        if now < cur.t0:  # placed, not yet started: all of it later
+            self.current = cur.shifted(cur.t0 + delay)
+        else:
+            offset = cur.plan.t[0] - cur.t0  # absolute time -> the plan's time
+            cut = now + offset
+            k = int(np.searchsorted(cur.plan.t, cut, side="right"))
+            near = cur.plan.v[max(k - 1, 0):k + 1]
+            if k < len(cur.plan.t) and np.abs(near).max(initial=0.0) > 1e-9:
+                return None
+            self.current = dataclasses.replace(cur, plan=pause_rest(cur.plan, cut, delay))
         if self.following is not None:
             self.following = self.following.shifted(self.following.t0 + delay)
         self.commands = [(tc + delay if tc > now else tc, limb, what)
                          for tc, limb, what in self.commands]
         self._publish()
+        return True
 
     def _watch_reactions(self, now: float) -> bool:
         """React to the support grippers' tension; True if the robot is now held."""
@@ -439,10 +473,13 @@ class Planner(Node):
         self.current = dataclasses.replace(cur, plan=slow_rest(cur.plan, cut, self.slowdown,
                                                                blend))
         # commands of the running phase stretch with it; the next phase is planned again,
-        # from the state the slower motion leaves (its commands go with it)
+        # from the state the slower motion leaves (its commands go with it: those queued for
+        # it now, its release at t1 among them, would go out twice)
+        theirs = set(self.following.commands) if self.following is not None else set()
         self.commands = [(float(slowed_time(tc + offset, cut, self.slowdown, blend)) - offset
                           if now < tc <= t1_before + 1e-9 else tc, limb, what)
-                         for tc, limb, what in self.commands if tc <= t1_before + 1e-9]
+                         for tc, limb, what in self.commands
+                         if tc <= t1_before + 1e-9 and (tc, limb, what) not in theirs]
         if self.following is not None:
             self.schedule.next_index = self.following.index
             self.following = None

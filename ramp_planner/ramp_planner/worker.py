@@ -27,6 +27,7 @@ def _serve(conn, robot_name: str, gait, settings: PlanSettings, goal_distance) -
     """The child: a Schedule of its own, one request at a time until None (or the parent's
     end: the pipe closes). A Ctrl-C reaches the whole process group; the parent decides."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     schedule = Schedule(load_robot(robot_name), gait, settings.method, settings.alpha,
                         goal_distance)
     while True:
@@ -73,7 +74,13 @@ class RemoteSchedule:
         self._proc = context.Process(
             target=_serve, args=(child, robot_name, gait, self._local.settings, goal_distance),
             name="ramp-planning", daemon=True)
-        self._proc.start()
+        # SIGINT blocked while the child starts (the mask is inherited) and until _serve
+        # ignores it: a Ctrl-C to the process group during its imports would kill it
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            self._proc.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         child.close()
         self._pipe_lock = threading.Lock()  # one request and its answer at a time
 
@@ -90,10 +97,10 @@ class RemoteSchedule:
             if not self._proc.is_alive():
                 raise RuntimeError("the planning process has exited "
                                    f"(code {self._proc.exitcode})")
-            self._conn.send((op, args))
             try:
+                self._conn.send((op, args))
                 status, result = self._conn.recv()
-            except EOFError:
+            except (EOFError, OSError):  # closed, reset or broken: the child is gone
                 raise RuntimeError("the planning process exited while planning") from None
         if status == "error":
             raise RuntimeError(f"planning failed in the planning process: {result}")
