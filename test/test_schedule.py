@@ -215,7 +215,7 @@ def test_a_remote_schedule_plans_what_the_schedule_plans(hubrobo):
     from ramp_planner.schedule import PlanSettings
     from ramp_planner.worker import RemoteSchedule
     local = Schedule(hubrobo, CrawlGait(), "ramp", 0.5, goal_distance=0.08)
-    remote = RemoteSchedule("hubrobo", CrawlGait(), "ramp", 0.5, goal_distance=0.08)
+    remote = RemoteSchedule(hubrobo, CrawlGait(), "ramp", 0.5, goal_distance=0.08)
     try:
         remote.prepare()
         q, t = hubrobo.stance_q(), 0.0

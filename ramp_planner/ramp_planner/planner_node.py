@@ -102,6 +102,10 @@ PARAMETERS = (
 )
 
 
+def _bad_method(method) -> str:
+    return f"method must be one of {', '.join(METHODS)}, not {method!r}"
+
+
 class Planner(Node):
     """Raises ValueError or a ParameterException on bad parameters, before publishing."""
 
@@ -114,11 +118,11 @@ class Planner(Node):
         if robot_name not in SPECS:
             raise ValueError(f"robot must be one of {', '.join(SPECS)}, not {robot_name!r}")
         if method not in METHODS:
-            raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
+            raise ValueError(_bad_method(method))
         self.robot = load_robot(robot_name)
         gait = gait_for(robot_name, {name: get(name) for name, _, _ in PARAMETERS})
         # the phases are planned in a child process (worker.py): planning holds the GIL
-        self.schedule = RemoteSchedule(robot_name, gait, method, get("alpha"),
+        self.schedule = RemoteSchedule(self.robot, gait, method, get("alpha"),
                                        get("goal_distance") if robot_name == "hubrobo"
                                        else None)
         self._apply_tunables()  # the weights, the floor, the monitor
@@ -194,7 +198,7 @@ class Planner(Node):
             if p.name == "method" and p.value not in METHODS:
                 return SetParametersResult(
                     successful=False,
-                    reason=f"method must be one of {', '.join(METHODS)}, not {p.value!r}")
+                    reason=_bad_method(p.value))
         return SetParametersResult(successful=True)
 
     def _on_parameters_set(self, params) -> None:

@@ -17,7 +17,7 @@ import threading
 import traceback
 
 from .gait import CrawlGait, SingleStep
-from .robots import load_robot
+from .robots import Robot, load_robot
 from .schedule import Phase, PlanSettings, Schedule
 
 _JOIN_S = 5.0  # a child that does not stop within this after the request is terminated
@@ -65,10 +65,12 @@ class RemoteSchedule:
     """schedule.Schedule's phases, planned in a child process (spawned, not forked: the
     parent runs DDS threads)."""
 
-    def __init__(self, robot_name: str, gait: CrawlGait | SingleStep, method: str,
+    def __init__(self, robot: Robot, gait: CrawlGait | SingleStep, method: str,
                  alpha: float, goal_distance: float | None = None):
-        # the same validation and bookkeeping as the child's, in this process, at once
-        self._local = Schedule(load_robot(robot_name), gait, method, alpha, goal_distance)
+        # the same validation and bookkeeping as the child's, in this process, at once; the
+        # child loads its own copy of the robot by name
+        self._local = Schedule(robot, gait, method, alpha, goal_distance)
+        robot_name = robot.name
         context = multiprocessing.get_context("spawn")
         self._conn, child = context.Pipe()
         self._proc = context.Process(
