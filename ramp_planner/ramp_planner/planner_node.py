@@ -41,6 +41,7 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from .gait import gait_for
+from .handshake import Handshake, grip_margin
 from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
@@ -50,7 +51,6 @@ from .schedule import (PlanSettings, pause_rest, slow_rest, slowed_time, start_o
 from .state import configuration
 from .worker import RemoteSchedule
 
-GRIP_MARGIN = 0.04  # s before a limb's motion at which its gripper must have done it (min)
 SLOWDOWN_BLEND = 0.2  # s of plan time over which a slowdown eases in (schedule.slowed_time)
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
 # swing paths blue and the base path pink, as in the paper's figures; reactions red
@@ -128,12 +128,10 @@ class Planner(Node):
         self._apply_tunables()  # the weights, the floor, the monitor
         self.start_delay = get("start_delay")
         self.grip_time = get("grip_time")
-        # a gripper must have done it this long before its limb moves: two ticks of the loop
-        # (never more than half the standstill)
-        self._grip_margin = min(max(GRIP_MARGIN, 2.0 / get("rate")), 0.5 * self.grip_time)
-        # limb -> (the command's due time, the state it asks for, when to look): a limb moves
-        # on only once its gripper has done it (GRIP_MARGIN before the motion would start)
-        self._awaiting: dict[str, tuple[float, int, float]] = {}
+        # a limb moves on only once its gripper has done what it was told (with no grip time
+        # there is no standstill to wait in)
+        self.handshake = (Handshake(self.grip_time, grip_margin(get("rate"), self.grip_time))
+                          if self.grip_time > 0 else None)
         self.wait_for_subscribers = get("wait_for_subscribers")
         self.limbs = self.robot.limb_names
 
@@ -386,42 +384,34 @@ class Planner(Node):
         while self.commands and self.commands[0][0] <= now:
             due, limb, what = self.commands.pop(0)
             self.pub_grip[limb].publish(Bool(data=what == "grasp"))
-            if self.grip_time > 0:  # (with no grip time there is no standstill to wait in)
-                want = GripperState.GRASPING if what == "grasp" else GripperState.OPEN
-                self._awaiting[limb] = (due, want, due + self.grip_time - self._grip_margin)
+            if self.handshake is not None:
+                self.handshake.sent(limb, due, what == "grasp")
 
     def _await_grippers(self, now: float) -> bool:
-        """The gripper handshake: a limb lifts (or the robot moves on after a grasp) only once
-        its gripper reports what it was told. The command goes out grip_time before the motion
-        (the limb standing still meanwhile); if, just before the motion, the gripper has not
-        done it (a late command, a slow gripper, a failed grasp), the rest of the plan is held
-        where it is for one more grip_time, again and again up to gripper_timeout, then the
-        robot holds. True if it now holds."""
-        paused = False
-        for limb, (due, want, look) in list(self._awaiting.items()):
-            verb = "grasp" if want == GripperState.GRASPING else "open"
-            if self._states.get(limb) == want:
-                del self._awaiting[limb]
-            elif now >= due + self.grip_time + self.gripper_timeout:
-                del self._awaiting[limb]
-                self._hold(f"gripper {limb} did not {verb} within {self.gripper_timeout:g} s "
-                           "of when it should have", kind="error")
-                return True
-            elif now >= look:
-                # the next look a grip_time on from this one, not from now: the plan moved by
-                # exactly that, so a late tick must not eat into the margin pause by pause
-                self._awaiting[limb] = (due, want, look + self.grip_time)
-                if paused:  # one pause a tick holds every limb
-                    continue
-                held = self._pause(now, self.grip_time)
-                if held is None:  # the limb is moving already: stop everything, say why
-                    self._hold(f"gripper {limb} did not {verb} before its limb moved",
-                               kind="error")
-                    return True
-                if held:
-                    paused = True
-                    self._event("pause", limb=limb, delay_s=round(self.grip_time, 6),
-                                waiting_s=round(now - due, 6))
+        """The gripper handshake (handshake.py): while a gripper has not done what it was
+        told when its limb should move, the rest of the plan waits where it is, a grip_time at
+        a time, up to gripper_timeout; then, or if the limb is moving already, the robot
+        holds. True if it now holds."""
+        if self.handshake is None:
+            return False
+        reported = {lb: {GripperState.GRASPING: True, GripperState.OPEN: False}.get(st)
+                    for lb, st in self._states.items()}
+        timed_out, overdue = self.handshake.check(now, reported, self.gripper_timeout)
+        if timed_out is not None:
+            self._hold(f"gripper {timed_out.limb} did not {timed_out.verb} within "
+                       f"{self.gripper_timeout:g} s of when it should have", kind="error")
+            return True
+        if not overdue:
+            return False
+        first = overdue[0]
+        held = self._pause(now, self.grip_time)  # one pause holds every limb
+        if held is None:  # the limb is moving already: stop everything, say why
+            self._hold(f"gripper {first.limb} did not {first.verb} before its limb moved",
+                       kind="error")
+            return True
+        if held:
+            self._event("pause", limb=first.limb, delay_s=round(self.grip_time, 6),
+                        waiting_s=round(first.waiting_s, 6))
         return False
 
     def _pause(self, now: float, delay: float) -> bool | None:
