@@ -78,3 +78,48 @@ def test_names_are_relative_and_match_the_models(robot):
     assert naming.robot_joint_names(robot.name) == robot.joint_names
     for limb in robot.limbs.values():
         assert limb.gripper_frame == naming.gripper_frame(limb.name)
+
+
+def test_events_reach_a_late_subscriber_over_dds():
+    """ramp/events is transient local: a monitor that subscribes after the events were
+    published still gets them; one that asks for volatile (ros2 topic echo's default) still
+    matches and gets the new ones."""
+    import time
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile
+    from std_msgs.msg import String
+
+    from ramp_msgs_py import conversions as cv
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    try:
+        node = rclpy.create_node("events_probe", context=ctx)
+        executor.add_node(node)
+        pub = node.create_publisher(String, topics.EVENTS, qos.EVENTS)
+        for k in range(3):
+            pub.publish(cv.event(float(k), "phase_start", phase=k))
+        late, echo = [], []
+        node.create_subscription(String, topics.EVENTS, lambda m: late.append(m.data),
+                                 qos.EVENTS)
+        node.create_subscription(String, topics.EVENTS, lambda m: echo.append(m.data),
+                                 QoSProfile(depth=10))
+
+        def spin_until(cond, what):
+            deadline = time.monotonic() + 20.0
+            while not cond():
+                assert time.monotonic() < deadline, f"timed out waiting for {what}"
+                executor.spin_once(timeout_sec=0.05)
+
+        spin_until(lambda: len(late) == 3 and pub.get_subscription_count() == 2,
+                   "the history and both matches")
+        assert [cv.event_from_msg(String(data=d))["phase"] for d in late] == [0, 1, 2]
+        assert echo == []  # volatile: no history, but matched
+        pub.publish(cv.event(3.0, "goal_reached"))
+        spin_until(lambda: len(late) == 4 and len(echo) == 1, "the new event on both")
+    finally:
+        executor.shutdown()
+        rclpy.shutdown(context=ctx)

@@ -14,8 +14,9 @@ STREAM = _reliable(10)
 COMMAND = _reliable(10)
 # Latched state (gripper state, robot_description): a late joiner gets the last value.
 LATCHED = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
-# Events: a deep queue, since each one matters to the recorder and the runner.
-EVENTS = _reliable(100)
+# Events: a deep queue, since each one matters to the recorder and the runner; transient
+# local (as /rosout is), so a monitor that joins late still gets the last 100.
+EVENTS = _reliable(100, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def qos_to_dict(profile: QoSProfile) -> dict:
