@@ -186,6 +186,33 @@ def test_bad_joint_states_give_a_diagnostic_and_no_command(probe, tmp_path, hubr
     assert probe.trajectories == []
 
 
+def test_the_diagnostic_says_what_the_planning_waits_for(probe, tmp_path, hubrobo):
+    """With the robot's state in, the planner's own loop has nothing to wait for; its
+    diagnostic still says, every time, what the planning waits for: more subscribers than
+    there are (and before that, on a first run, the LRST solvers' build)."""
+    joints = list(hubrobo.joint_names)
+    q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
+    statuses = []
+    probe.node.create_subscription(
+        DiagnosticArray, topics.DIAGNOSTICS,
+        lambda m: statuses.extend(st for st in m.status if st.name == "planner"), qos.STREAM)
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "wait_for_subscribers:=5"))
+        publish = fake_robot(probe, joints, q)
+
+        def says(st):
+            return (st.level == DiagnosticStatus.WARN
+                    and st.message.startswith("waiting for 5 subscribers"))
+
+        def waiting():  # four diagnostics in a row (2 Hz), none lost to the loop's ticks
+            publish()
+            return len(statuses) >= 4 and all(says(st) for st in statuses[-4:])
+        probe.wait_for(waiting, "the planning's status in four diagnostics in a row",
+                       timeout=60, procs=procs)
+        assert procs.exited() == {}
+    assert probe.trajectories == []
+
+
 @pytest.mark.parametrize("param,message", [
     ("alpha:=1.5", "alpha"), ("method:=fast", "method must be one of"),
     ("robot:=spider", "robot must be one of"), ("manipulability_floor:=-0.1",

@@ -160,7 +160,8 @@ class Planner(Node):
         self.current = self.following = None
         self.commands: list[tuple[float, str, str]] = []
         self.mode = "waiting"  # waiting | stepping | holding | done
-        self.problem = ""
+        self.problem = ""  # the loop's: what it waits for, or why it holds
+        self.planning_status = ""  # the planning thread's: what it waits for
         self.slowed = False
         self.plan_times_ms: list[float] = []
         self.create_timer(1.0 / get("rate"), self._tick)
@@ -284,13 +285,13 @@ class Planner(Node):
         """Plan the first phase from the measured state, then each next one from the measured
         state predicted where the running phase ends (schedule.start_of_next); place and
         publish it."""
-        self.problem = "preparing the LRST solvers"
+        self.planning_status = "preparing the LRST solvers"
         try:
             self.schedule.prepare()  # not in the middle of the gait (a first build compiles C)
         except RuntimeError as exc:
             self._planning_failed(exc)
             return
-        self.problem = ""
+        self.planning_status = ""
         while not self._stop.is_set():
             self._wake.wait(timeout=0.5)
             self._wake.clear()
@@ -307,9 +308,10 @@ class Planner(Node):
                                                       grasping)
             if first and min(self.pub_traj.get_subscription_count(),
                              self.pub_events.get_subscription_count()) < self.wait_for_subscribers:
-                self.problem = (f"waiting for {self.wait_for_subscribers} subscribers of the "
-                                "trajectory and the events")
+                self.planning_status = (f"waiting for {self.wait_for_subscribers} "
+                                        "subscribers of the trajectory and the events")
                 continue
+            self.planning_status = ""
             phase = self._plan(start)
             if phase is None:
                 continue
@@ -500,7 +502,7 @@ class Planner(Node):
     def _publish_diagnostics(self) -> None:
         level = {"holding": "error", "waiting": "warn"}.get(self.mode, "ok")
         statuses = [cv.diagnostic_status(
-            "planner", level, self.problem or self.mode,
+            "planner", level, self.problem or self.planning_status or self.mode,
             {"mode": self.mode, "phase": getattr(self.current, "index", -1),
              "last_plan_ms": f"{self.plan_times_ms[-1]:.1f}" if self.plan_times_ms else ""},
             self.robot.name)]
