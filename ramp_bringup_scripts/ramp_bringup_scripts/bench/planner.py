@@ -24,6 +24,8 @@ from ramp_planner.compiled import compile_function
 from ramp_planner.robots import load_robot
 from ramp_planner.symbolic import SymbolicLimb, base_pose, rest_mass_moment
 
+CYCLE_RUNS = 3  # crawl cycles planned for plan_cycle_ms
+
 
 def _fd(x, dt):
     """np.gradient along columns for CasADi: central inside, one-sided at the ends."""
@@ -212,13 +214,17 @@ def run() -> dict:
         tic = time.perf_counter()
         plan.plan_crawl(hub, gait, method="ramp", alpha=0.5)  # caches warm from above
         first = time.perf_counter() - tic
-        tic = time.perf_counter()
-        p = plan.plan_crawl(hub, gait, method="ramp", alpha=0.5)
-        cycle = time.perf_counter() - tic
-    solves = [s["lrst_solve_s"] for s in p.diagnostics["swings"]]
-    print(f"crawl cycle (ramp, alpha 0.5, {len(p.t)} ticks): {cycle * 1e3:.0f} ms "
-          f"(first run {first * 1e3:.0f} ms); LRST solves "
-          f"{', '.join(f'{s * 1e3:.0f}' for s in solves)} ms; verdict {p.diagnostics['verdict']}")
+        cycles, solves = [], []
+        for _ in range(CYCLE_RUNS):  # the median: one run on a shared machine varies by 30%
+            tic = time.perf_counter()
+            p = plan.plan_crawl(hub, gait, method="ramp", alpha=0.5)
+            cycles.append(time.perf_counter() - tic)
+            solves += [s["lrst_solve_s"] for s in p.diagnostics["swings"]]
+    cycle = statistics.median(cycles)
+    print(f"crawl cycle (ramp, alpha 0.5, {len(p.t)} ticks): median {cycle * 1e3:.0f} ms of "
+          f"{', '.join(f'{c * 1e3:.0f}' for c in cycles)} (first run {first * 1e3:.0f} ms); "
+          f"LRST solves {', '.join(f'{s * 1e3:.0f}' for s in solves)} ms; "
+          f"verdict {p.diagnostics['verdict']}")
     return {"lrst_speedup_vs_bobyqa": speedup, "lrst_cost_ratio_vs_bobyqa": ratio,
             "lrst_speedup_bound_ipopt": bound,
             "lrst_solve_ms_median": statistics.median(solves) * 1e3, "md_tick_us": tick,
