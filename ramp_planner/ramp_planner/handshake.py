@@ -66,9 +66,9 @@ class Handshake:
         """(timed out, overdue) at ``now``, ``reported`` each limb's gripper state (True
         grasping, False open, None neither or unknown). A confirmed limb is forgotten; one
         still not done ``timeout`` s after it should have been (a grip_time after the
-        command) is forgotten too, and it means hold. Each overdue one means: wait a grip_time (one
-        wait serves them all); its next look is a grip_time on from this one, not from now,
-        since the plan moves by exactly that and a late tick must not eat into the margin."""
+        command) is forgotten too, and means hold. Each overdue one means wait a grip_time
+        (one wait serves them all); its next look is a grip_time on from this one, not from
+        now, since the plan moves by exactly that and a late tick must not eat the margin."""
         timed_out, overdue = None, []
         for limb, a in list(self._awaited.items()):
             verb = "grasp" if a.grasp else "open"

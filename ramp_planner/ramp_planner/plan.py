@@ -470,7 +470,8 @@ def plan_crawl(robot: Robot, gait: CrawlGait = CrawlGait(), method: str = "ramp"
     gait.validate(robot.limbs)
     if int(cycles) != cycles or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles}")
-    p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
+    p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold,
+                     manipulability_floor)
     d = unit_direction(gait.direction)
     ok, k = True, 0
     for _ in range(int(cycles)):
@@ -495,7 +496,8 @@ def plan_single_step(robot: Robot, step: SingleStep = SingleStep(), method: str 
                      manipulability_floor: float = 0.0) -> Plan:
     """The dual-arm single step: one swing of ``step.limb``, the other limb bolted."""
     step.validate(robot.limbs)
-    p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold, manipulability_floor)
+    p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold,
+                     manipulability_floor)
     d = unit_direction(step.direction)
     p.leg_phase(step.limb, step.stride * d, step.step_height, 0.0, 0.0, step.swing_time,
                 step.grip_time)
