@@ -379,6 +379,30 @@ def test_tunable_parameters_act_from_the_next_phase_and_fixed_ones_are_refused(h
         rclpy.try_shutdown(context=context)
 
 
+def test_an_unexpected_error_in_the_planning_holds_the_robot_with_an_error():
+    """Whatever goes wrong in a planning step (here an AssertionError with no message), the
+    planning thread holds the robot and says so: it never dies in silence, which would leave
+    the robot standing at the end of its phase with the planner still "stepping"."""
+    from ramp_planner.planner_node import Planner
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = Planner(context=context)
+
+    def broken():
+        raise AssertionError()
+    node._planning_step = broken
+    try:
+        deadline = time.monotonic() + 60.0
+        while node.mode != "holding":
+            assert time.monotonic() < deadline, "the planner never held"
+            time.sleep(0.05)
+        assert node.problem == "AssertionError" and node._worker.is_alive()
+    finally:
+        node.stop()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
 @pytest.mark.parametrize("opens_after", [0.35, None])
 def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo, opens_after):
     """The gripper handshake, with a fake robot whose lh gripper is slow to open (after

@@ -22,6 +22,7 @@ import dataclasses
 import sys
 import threading
 import time
+import traceback
 
 import numpy as np
 import pinocchio as pin
@@ -218,7 +219,7 @@ class Planner(Node):
             return
         self.get_logger().error(f"{type(exc).__name__}: {exc}")
         with self._lock:
-            self._hold(str(exc).splitlines()[0], kind="error")
+            self._hold((str(exc).splitlines() or [type(exc).__name__])[0], kind="error")
 
     # --- inputs ------------------------------------------------------------------------------
     def _on_joints(self, msg: JointState) -> None:
@@ -282,9 +283,9 @@ class Planner(Node):
                     self.current, self.following, self.slowed = self.following, None, False
 
     def _planning_loop(self) -> None:
-        """Plan the first phase from the measured state, then each next one from the measured
-        state predicted where the running phase ends (schedule.start_of_next); place and
-        publish it."""
+        """Build the LRST solvers, then plan each phase when the loop asks for one
+        (_planning_step). An exception of any kind holds the robot with an error: the
+        planning must never stop in silence, leaving the robot standing at a phase's end."""
         self.planning_status = "preparing the LRST solvers"
         try:
             self.schedule.prepare()  # not in the middle of the gait (a first build compiles C)
@@ -297,32 +298,40 @@ class Planner(Node):
             self._wake.clear()
             if self._stop.is_set() or self.mode in ("holding", "done"):
                 continue
-            q, stamp = self._measured
-            with self._lock:
-                first = self.current is None
-                need = first or (self.following is None and not self.schedule.done)
-                if not need or q is None:
-                    continue
-                grasping = [n for n, st in self._states.items() if st == GripperState.GRASPING]
-                start = q if first else start_of_next(self.robot, self.current, q, stamp,
-                                                      grasping)
-            if first and min(self.pub_traj.get_subscription_count(),
-                             self.pub_events.get_subscription_count()) < self.wait_for_subscribers:
-                self.planning_status = (f"waiting for {self.wait_for_subscribers} "
-                                        "subscribers of the trajectory and the events")
-                continue
-            self.planning_status = ""
-            phase = self._plan(start)
-            if phase is None:
-                continue
-            with self._lock:
-                if first:
-                    self.current = self._place(phase, self.now() + self.start_delay)
-                    self.mode = "stepping"
-                else:  # planning takes time: never start in the past
-                    self.following = self._place(phase, max(self.current.t1,
-                                                            self.now() + LEAD))
-                self._publish()
+            try:
+                self._planning_step()
+            except Exception as exc:  # noqa: BLE001 (a bug: say where, hold)
+                self.get_logger().error(traceback.format_exc())
+                self._planning_failed(exc)
+
+    def _planning_step(self) -> None:
+        """Plan the first phase from the measured state, or the next one from the measured
+        state predicted where the running phase ends (schedule.start_of_next); place and
+        publish it."""
+        q, stamp = self._measured
+        with self._lock:
+            first = self.current is None
+            need = first or (self.following is None and not self.schedule.done)
+            if not need or q is None:
+                return
+            grasping = [n for n, st in self._states.items() if st == GripperState.GRASPING]
+            start = q if first else start_of_next(self.robot, self.current, q, stamp, grasping)
+        if first and min(self.pub_traj.get_subscription_count(),
+                         self.pub_events.get_subscription_count()) < self.wait_for_subscribers:
+            self.planning_status = (f"waiting for {self.wait_for_subscribers} "
+                                    "subscribers of the trajectory and the events")
+            return
+        self.planning_status = ""
+        phase = self._plan(start)
+        if phase is None:
+            return
+        with self._lock:
+            if first:
+                self.current = self._place(phase, self.now() + self.start_delay)
+                self.mode = "stepping"
+            else:  # planning takes time: never start in the past
+                self.following = self._place(phase, max(self.current.t1, self.now() + LEAD))
+            self._publish()
 
     def _plan(self, q):
         """Plan the schedule's next phase (placed later); on a flagged plan, hold and say so."""
