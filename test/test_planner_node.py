@@ -403,6 +403,28 @@ def test_an_unexpected_error_in_the_planning_holds_the_robot_with_an_error():
         rclpy.try_shutdown(context=context)
 
 
+def test_a_planner_stopped_mid_gait_stops_the_robot(probe, tmp_path):
+    """Ctrl-C on a stepping planner: before it exits (code 0) it sends a hold, one point at
+    the measured joints with zero velocity, in place of the phase ahead, whose gripper
+    commands nobody would send."""
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("sim_bridge", run(SIM, "robot:=hubrobo", "real_time_factor:=1.0"))
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=ramp", "alpha:=0.5",
+                                   "use_sim_time:=true", "wait_for_subscribers:=1"))
+        probe.wait_for(lambda: any(e["kind"] == "released" for e in probe.events),
+                       "the first leg phase under way", timeout=120, procs=procs)
+        before = len(probe.trajectories)
+        assert before >= 1 and len(probe.trajectories[-1].points) > 1
+        codes = procs.stop(["planner"])
+        probe.wait_for(lambda: len(probe.trajectories) > before, "the planner's last word",
+                       timeout=10)
+        log = (tmp_path / "logs" / "planner.log").read_text()
+    assert codes == {"planner": 0}, log[-2000:]
+    hold = probe.trajectories[-1]
+    assert len(hold.points) == 1 and np.allclose(hold.points[0].velocities, 0.0)
+    assert "shutting down: holding the measured joints" in log
+
+
 @pytest.mark.parametrize("opens_after", [0.35, None])
 def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo, opens_after):
     """The gripper handshake, with a fake robot whose lh gripper is slow to open (after

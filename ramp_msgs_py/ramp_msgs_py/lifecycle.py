@@ -1,22 +1,45 @@
 """The life of a node process, as the ros2/examples nodes live it: init, build (the node
 validates its parameters in its constructor), start, spin, and a clean shutdown on Ctrl-C,
-SIGTERM or an external shutdown."""
+SIGTERM or an external shutdown.
+
+rclpy's own signal handlers shut the context down at the signal, before the node could say
+its last word (the planner's: stop the robot, so that it does not run on into a phase whose
+gripper commands nobody will send). Here the first Ctrl-C or SIGTERM only ends the spin; the
+node's ``stop()`` runs while it can still publish, then the context is shut down. A second
+signal ends the process at once. (The handler raises nothing: an exception raised inside
+rclpy's message take comes out of pybind11 as "Unable to convert call argument".)"""
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+
+SIGNAL_POLL_S = 0.1  # s: the longest a signal waits to be seen
+
+
+def _on_signals(stopping: threading.Event) -> None:
+    def handler(signum, frame):
+        stopping.set()
+        for sig in (signal.SIGINT, signal.SIGTERM):  # a second one ends the process
+            signal.signal(sig, signal.SIG_DFL)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, handler)
 
 
 def run_node(make, name: str, args=None) -> int:
     """Run the node ``make()`` builds; exit code 1 with a message on bad parameters.
 
     The node may have ``start()`` (called before spinning) and ``stop()`` (called before it
-    is destroyed), for the threads it owns."""
-    rclpy.init(args=args)
-    node = None
+    is destroyed, the context still up), for the threads it owns and its last messages."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stopping = threading.Event()
+    _on_signals(stopping)
+    node = executor = None
     try:
         try:
             node = make()
@@ -25,19 +48,26 @@ def run_node(make, name: str, args=None) -> int:
             return 1
         if hasattr(node, "start"):
             node.start()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        # a bounded wait: rclpy.spin waits in C until something wakes it (the sim_bridge has
+        # no timer of its own), and the signal would not be seen
+        while rclpy.ok() and not stopping.is_set():
+            executor.spin_once(timeout_sec=SIGNAL_POLL_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        # Under load a SIGINT can shut the context down while the executor takes a message,
-        # and the take fails ("Unable to convert call argument", as ros/joint_state_publisher
-        # #117 reports): part of the shutdown, not an error. While the context is up, it is.
+        # A shutdown of the context while the executor takes a message fails the take
+        # ("Unable to convert call argument", as ros/joint_state_publisher #117 reports):
+        # part of the shutdown, not an error. While the context is up, it is.
         if rclpy.ok():
             raise
     finally:
         if node is not None:
             if hasattr(node, "stop"):
                 node.stop()
+            if executor is not None:
+                executor.shutdown(timeout_sec=1.0)
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -30,6 +30,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.duration import Duration
 from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
@@ -54,6 +55,7 @@ from .worker import RemoteSchedule
 
 SLOWDOWN_BLEND = 0.2  # s of plan time over which a slowdown eases in (schedule.slowed_time)
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
+HOLD_S = 0.1  # s in which a hold brings the joints to where they were measured
 # swing paths blue and the base path pink, as in the paper's figures; reactions red
 BLUE, PINK, RED = (0.1, 0.3, 1.0, 1.0), (1.0, 0.4, 0.7, 1.0), (1.0, 0.1, 0.1, 1.0)
 
@@ -101,6 +103,10 @@ PARAMETERS = (
               "publish the first phase once this many subscribers take trajectories and events"
               " (a recorder's too: DDS discovery can take seconds)", read_only=True),
 )
+
+
+def _first_line(exc: Exception) -> str:
+    return (str(exc).splitlines() or [type(exc).__name__])[0]
 
 
 def _bad_method(method) -> str:
@@ -208,8 +214,17 @@ class Planner(Node):
                                "planned from now on (the one after any phase already queued)")
 
     def stop(self) -> None:
+        """Before the node goes: stop a stepping robot where it is (the trajectory it has
+        runs a phase ahead, and nobody would send that phase's gripper commands: a leg would
+        lift with its gripper still closed), then end the planning."""
         self._stop.set()
         self._wake.set()
+        with self._lock:
+            if self.mode == "stepping" and self._publish_hold():
+                self.mode = "holding"
+                self.get_logger().warning("shutting down: holding the measured joints")
+                # reliable, but a message still in flight dies with the node
+                self.pub_traj.wait_for_all_acked(Duration(seconds=1.0))
         self.schedule.close()  # first: a long first build would hold the thread's join
         self._worker.join(timeout=30.0)
 
@@ -219,7 +234,7 @@ class Planner(Node):
             return
         self.get_logger().error(f"{type(exc).__name__}: {exc}")
         with self._lock:
-            self._hold((str(exc).splitlines() or [type(exc).__name__])[0], kind="error")
+            self._hold(_first_line(exc), kind="error")
 
     # --- inputs ------------------------------------------------------------------------------
     def _on_joints(self, msg: JointState) -> None:
@@ -252,8 +267,20 @@ class Planner(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _tick(self) -> None:
+        """The loop (``rate`` Hz): _loop_step; an exception of any kind holds the robot with
+        an error (out of the spin it would end the node, the robot running on)."""
         if self.mode in ("holding", "done"):
             return
+        try:
+            self._loop_step()
+        except Exception as exc:  # noqa: BLE001 (a bug: say where, hold)
+            self.get_logger().error(traceback.format_exc())
+            with self._lock:
+                self._hold(_first_line(exc), kind="error")
+
+    def _loop_step(self) -> None:
+        """Send the gripper commands that are due, run the handshake and the reaction
+        monitor, hand the measured state to the planning, move on to the next phase."""
         now = self.now()
         if self._joints is not None and time.monotonic() - self._joints[2] > self.stale_timeout:
             self._hold(f"joint_states are older than {self.stale_timeout:g} s", kind="hold")
@@ -497,13 +524,21 @@ class Planner(Node):
         if self.mode == "holding":
             return
         self.mode, self.problem = "holding", reason
-        if self._joints is not None:
-            names, pos, _ = self._joints
-            if len(names) == len(pos) and np.all(np.isfinite(pos)):
-                self.pub_traj.publish(cv.joint_trajectory(names, [0.1], [list(pos)],
-                                                          [[0.0] * len(names)]))
+        self._publish_hold()
         self._event(kind, reason=reason)
         self.get_logger().error(f"holding: {reason}")
+
+    def _publish_hold(self) -> bool:
+        """A one-point trajectory to the measured joints (zero velocity, 0.1 s): it replaces
+        whatever the controller still had to do. False if there are no valid measurements."""
+        if self._joints is None:
+            return False
+        names, pos, _ = self._joints
+        if len(names) != len(pos) or not np.all(np.isfinite(pos)):
+            return False
+        self.pub_traj.publish(cv.joint_trajectory(names, [HOLD_S], [list(pos)],
+                                                  [[0.0] * len(names)]))
+        return True
 
     def _event(self, kind: str, **info) -> None:
         self.pub_events.publish(cv.event(self.now(), kind, **info))
