@@ -242,6 +242,42 @@ def test_record_then_replay_over_dds(ros_node, tmp_path):
     assert clock == sorted(clock) and clock[-1] == last
 
 
+def test_replay_gives_an_older_bags_events_to_todays_subscribers(ros_node, tmp_path):
+    """A bag recorded while ramp/events was volatile: replayed, its events reach a
+    subscriber with today's transient-local profile (a volatile publisher would not match
+    it)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from ramp_msgs_py import conversions as cv
+    from ramp_msgs_py import qos, topics
+    node, executor = ros_node
+    old = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.VOLATILE)
+    name = node.resolve_topic_name(topics.EVENTS)
+    bag_dir = tmp_path / "bag"
+    with BagWriter(bag_dir) as bag:
+        bag.add_topic(TopicInfo(name, "std_msgs/msg/String", [qos_to_dict(old)]),
+                      message_definition("std_msgs/msg/String"))
+        for k in range(3):
+            text = cv.event(float(k), "phase_start", phase=k).data
+            bag.write(name, 1_000 + k * 10_000_000,
+                      cdr(TYPESTORE.types["std_msgs/msg/String"](data=text)))
+    got = []
+    node.create_subscription(String, topics.EVENTS, lambda m: got.append(m.data), qos.EVENTS)
+    replay = subprocess.Popen([str(ros2_run_path("ramp_bringup_scripts", "replay")),
+                               str(bag_dir), "--wait", "10"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        ok = spin_until(executor, lambda: len(got) == 3, 30)
+    finally:
+        if replay.poll() is None:
+            replay.send_signal(signal.SIGINT)
+        out, _ = replay.communicate(timeout=30)
+    assert ok, f"no event reached us: {out}"
+    assert [cv.event_from_msg(String(data=d))["phase"] for d in got] == [0, 1, 2], out
+
+
+
 def test_replay_of_a_missing_bag_says_so(tmp_path):
     out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "replay")),
                           str(tmp_path / "nothing")], capture_output=True, text=True, timeout=60)

@@ -42,7 +42,7 @@ def test_a_gripper_done_in_time_never_makes_the_plan_wait():
     hs = Handshake(GRIP, MARGIN)
     hs.sent("lh", 1.0, grasp=False)
     # it reports open 0.05 s after the command, before the look at 1.0 + 0.1 - 0.04
-    waits, timed_out = run(hs, ticks(1.0, 3.0), lambda t: {"lh": t < 1.05 and None or False})
+    waits, timed_out = run(hs, ticks(1.0, 3.0), lambda t: {"lh": None if t < 1.05 else False})
     assert waits == [] and timed_out is None
     assert hs.awaited == ()  # confirmed, forgotten
 

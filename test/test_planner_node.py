@@ -416,12 +416,19 @@ def test_a_planner_stopped_mid_gait_stops_the_robot(probe, tmp_path):
         before = len(probe.trajectories)
         assert before >= 1 and len(probe.trajectories[-1].points) > 1
         codes = procs.stop(["planner"])
-        probe.wait_for(lambda: len(probe.trajectories) > before, "the planner's last word",
-                       timeout=10)
+        # it has exited, and it waited for the acks: what it sent is here, to be taken
+        probe.wait_for(lambda: any(e["kind"] == "hold" for e in probe.events)
+                       and any(len(t.points) == 1 for t in probe.trajectories[before:]),
+                       "the planner's last word", timeout=10)
+        for _ in range(10):  # anything still queued behind it
+            probe.executor.spin_once(timeout_sec=0.05)
         log = (tmp_path / "logs" / "planner.log").read_text()
     assert codes == {"planner": 0}, log[-2000:]
-    hold = probe.trajectories[-1]
-    assert len(hold.points) == 1 and np.allclose(hold.points[0].velocities, 0.0)
+    holds = [k for k, t in enumerate(probe.trajectories) if len(t.points) == 1]
+    assert holds and holds[-1] == len(probe.trajectories) - 1, "a trajectory after the hold"
+    assert np.allclose(probe.trajectories[-1].points[0].velocities, 0.0)
+    assert [e["reason"] for e in probe.events if e["kind"] == "hold"] == [
+        "the planner is shutting down"]
     assert "shutting down: holding the measured joints" in log
 
 

@@ -14,8 +14,10 @@ import sys
 import time
 
 import rclpy
+from ramp_msgs_py.qos import EVENTS as EVENTS_QOS
 from ramp_msgs_py.qos import STREAM, qos_from_dict
-from ramp_msgs_py.topics import CLOCK
+from ramp_msgs_py.topics import CLOCK, EVENTS
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -40,15 +42,19 @@ class Replayer(Node):
         self.messages = [m for m in messages
                          if m.topic != CLOCK and (wanted is None or m.topic in wanted)]
         self.publishers_ = {}
+        events = self.resolve_topic_name(EVENTS)
         for name, info in contents.topics.items():
             if name == CLOCK or (wanted is not None and name not in wanted):
                 continue
-            qos = qos_from_dict(info.offered_qos_profiles[0] if info.offered_qos_profiles
-                                else {})  # a new profile each: it is changed below
+            profile = qos_from_dict(info.offered_qos_profiles[0] if info.offered_qos_profiles
+                                    else {})  # a new profile each: it is changed below
+            if name == events:  # as the topic is now, whatever an older bag recorded
+                profile.durability = EVENTS_QOS.durability
             # a deep history: a reliable subscriber that matches a moment after the replay
             # has started still gets every message (DDS resends what the history holds)
-            qos.depth = max(qos.depth, 1000)
-            self.publishers_[name] = self.create_publisher(message_class(info.type), name, qos)
+            profile.depth = max(profile.depth, 1000)
+            self.publishers_[name] = self.create_publisher(message_class(info.type), name,
+                                                           profile)
         self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM)
         self.published = 0
 
@@ -88,6 +94,16 @@ class Replayer(Node):
         self.published += count
         return count
 
+    def wait_for_delivery(self, timeout: float = 5.0) -> bool:
+        """Until every reliable subscriber has acknowledged what went out (or timeout): the
+        last messages are still in flight when the replay ends, and die with its node."""
+        deadline = time.monotonic() + timeout
+        for pub in [*self.publishers_.values(), self.clock_pub]:
+            left = max(deadline - time.monotonic(), 0.0)
+            if not pub.wait_for_all_acked(Duration(seconds=left)):
+                return False
+        return True
+
     def _publish_clock(self, t_ns: int) -> None:
         out = Clock()
         out.clock.sec, out.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
@@ -117,6 +133,8 @@ def main(args=None) -> int:
             node.play_once()
             if not opts.loop or not node.messages:
                 break
+        if not node.wait_for_delivery():
+            node.get_logger().warning("a subscriber did not acknowledge the last messages")
         node.get_logger().info(f"replayed {node.published} messages")
     except (FileNotFoundError, ValueError, KeyError) as exc:
         print(f"ramp-replay: {exc}", file=sys.stderr)

@@ -36,9 +36,9 @@ def run_node(make, name: str, args=None) -> int:
 
     The node may have ``start()`` (called before spinning) and ``stop()`` (called before it
     is destroyed, the context still up), for the threads it owns and its last messages."""
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stopping = threading.Event()
-    _on_signals(stopping)
+    _on_signals(stopping)  # before init: a signal from the start on is an orderly stop
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
     try:
         try:
@@ -46,6 +46,8 @@ def run_node(make, name: str, args=None) -> int:
         except (ValueError, ParameterException) as exc:
             print(f"{name}: bad parameters: {exc}", file=sys.stderr)
             return 1
+        if stopping.is_set():  # asked to stop while it was being built
+            return 0
         if hasattr(node, "start"):
             node.start()
         executor = SingleThreadedExecutor()
@@ -63,11 +65,13 @@ def run_node(make, name: str, args=None) -> int:
         if rclpy.ok():
             raise
     finally:
-        if node is not None:
-            if hasattr(node, "stop"):
+        try:
+            if node is not None and hasattr(node, "stop"):
                 node.stop()
+        finally:  # whatever stop() did, the node and the context go
             if executor is not None:
                 executor.shutdown(timeout_sec=1.0)
-            node.destroy_node()
-        rclpy.try_shutdown()
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return 0

@@ -223,8 +223,10 @@ class Planner(Node):
             if self.mode == "stepping" and self._publish_hold():
                 self.mode = "holding"
                 self.get_logger().warning("shutting down: holding the measured joints")
+                self._event("hold", reason="the planner is shutting down")
                 # reliable, but a message still in flight dies with the node
-                self.pub_traj.wait_for_all_acked(Duration(seconds=1.0))
+                for pub in (self.pub_traj, self.pub_events):
+                    pub.wait_for_all_acked(Duration(seconds=1.0))
         self.schedule.close()  # first: a long first build would hold the thread's join
         self._worker.join(timeout=30.0)
 
@@ -316,7 +318,9 @@ class Planner(Node):
         self.planning_status = "preparing the LRST solvers"
         try:
             self.schedule.prepare()  # not in the middle of the gait (a first build compiles C)
-        except RuntimeError as exc:
+        except Exception as exc:  # noqa: BLE001 (the planning process's error, or a bug)
+            if not isinstance(exc, RuntimeError):
+                self.get_logger().error(traceback.format_exc())
             self._planning_failed(exc)
             return
         self.planning_status = ""
@@ -353,6 +357,8 @@ class Planner(Node):
         if phase is None:
             return
         with self._lock:
+            if self._stop.is_set() or self.mode in ("holding", "done"):
+                return  # held (or stopped) while it planned: the hold stands
             if first:
                 self.current = self._place(phase, self.now() + self.start_delay)
                 self.mode = "stepping"

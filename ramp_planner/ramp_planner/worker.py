@@ -25,9 +25,11 @@ _JOIN_S = 5.0  # a child that does not stop within this after the request is ter
 
 def _serve(conn, robot_name: str, gait, settings: PlanSettings, goal_distance) -> None:
     """The child: a Schedule of its own, one request at a time until None (or the parent's
-    end: the pipe closes). A Ctrl-C reaches the whole process group; the parent decides."""
+    end: the pipe closes). A Ctrl-C or a SIGTERM reaches the whole process group; the
+    parent decides (it may still need an answer while it stops the robot)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     schedule = Schedule(load_robot(robot_name), gait, settings.method, settings.alpha,
                         goal_distance)
     while True:
@@ -76,9 +78,9 @@ class RemoteSchedule:
         self._proc = context.Process(
             target=_serve, args=(child, robot_name, gait, self._local.settings, goal_distance),
             name="ramp-planning", daemon=True)
-        # SIGINT blocked while the child starts (the mask is inherited) and until _serve
-        # ignores it: a Ctrl-C to the process group during its imports would kill it
-        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        # SIGINT and SIGTERM blocked while the child starts (the mask is inherited) and until
+        # _serve ignores them: a Ctrl-C to the process group during its imports would kill it
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
         try:
             self._proc.start()
         finally:
@@ -132,7 +134,7 @@ class RemoteSchedule:
                 finally:
                     self._pipe_lock.release()
                 self._proc.join(_JOIN_S)
-            if self._proc.is_alive():
-                self._proc.terminate()
+            if self._proc.is_alive():  # (it ignores SIGTERM)
+                self._proc.kill()
                 self._proc.join(_JOIN_S)
         self._conn.close()
