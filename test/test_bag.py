@@ -264,16 +264,17 @@ def test_replay_gives_an_older_bags_events_to_todays_subscribers(ros_node, tmp_p
                       cdr(TYPESTORE.types["std_msgs/msg/String"](data=text)))
     got = []
     node.create_subscription(String, topics.EVENTS, lambda m: got.append(m.data), qos.EVENTS)
+    node.create_subscription(Clock, "clock", lambda m: None, STREAM)  # replay waits for it
     replay = subprocess.Popen([str(ros2_run_path("ramp_bringup_scripts", "replay")),
                                str(bag_dir), "--wait", "10"],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        ok = spin_until(executor, lambda: len(got) == 3, 30)
+        ok = spin_until(executor, lambda: len(got) == 3 and replay.poll() is not None, 30)
     finally:
         if replay.poll() is None:
             replay.send_signal(signal.SIGINT)
         out, _ = replay.communicate(timeout=30)
-    assert ok, f"no event reached us: {out}"
+    assert ok and replay.returncode == 0, f"events {got}, exit {replay.returncode}: {out}"
     assert [cv.event_from_msg(String(data=d))["phase"] for d in got] == [0, 1, 2], out
 
 

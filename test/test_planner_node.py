@@ -432,6 +432,56 @@ def test_a_planner_stopped_mid_gait_stops_the_robot(probe, tmp_path):
     assert "shutting down: holding the measured joints" in log
 
 
+def _children(pid: int) -> set[int]:
+    from pathlib import Path
+    out = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            out |= {int(c) for c in (task / "children").read_text().split()}
+        except OSError:
+            pass
+    return out
+
+
+def _alive(pid: int) -> bool:
+    from pathlib import Path
+    try:  # a zombie is gone for our purpose
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
+    except (OSError, IndexError):
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_the_planning_process_dies_with_a_killed_planner(tmp_path):
+    """The planning child has a process group of its own (a Ctrl-C to the planner's group
+    is the planner's to handle) and dies with the planner even when the planner is killed
+    outright, in the middle of the solvers' build."""
+    import os
+    import signal
+    # an empty cache: the child compiles C for seconds, and would go on long after the kill
+    env = {**os.environ, "RAMP_CACHE_DIR": str(tmp_path / "cache")}
+    with ProcessGroup(tmp_path / "logs") as procs:
+        planner = procs.start("planner", run(PLANNER, "robot:=hubrobo"), env=env)
+        deadline = time.monotonic() + 60
+        def planning():  # (multiprocessing's resource tracker is a child too)
+            from pathlib import Path
+            return [c for c in _children(planner.pid)
+                    if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+        while not planning():
+            assert planner.alive() and time.monotonic() < deadline, "no planning process"
+            time.sleep(0.05)
+        (child,) = planning()
+        while os.getpgid(child) != child:  # it leaves the group once its imports are done
+            assert time.monotonic() < deadline, "the planning process kept the planner's group"
+            time.sleep(0.05)
+        assert os.getpgid(planner.pid) != child
+        os.kill(planner.pid, signal.SIGKILL)  # the planner only, not its group
+        deadline = time.monotonic() + 2.0  # at once (a build of its own would take seconds)
+        while _alive(child):
+            assert time.monotonic() < deadline, "the planning process outlived the planner"
+            time.sleep(0.05)
+
+
 @pytest.mark.parametrize("opens_after", [0.35, None])
 def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo, opens_after):
     """The gripper handshake, with a fake robot whose lh gripper is slow to open (after

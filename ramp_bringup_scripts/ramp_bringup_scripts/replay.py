@@ -42,13 +42,13 @@ class Replayer(Node):
         self.messages = [m for m in messages
                          if m.topic != CLOCK and (wanted is None or m.topic in wanted)]
         self.publishers_ = {}
-        events = self.resolve_topic_name(EVENTS)
+        events = "/" + EVENTS  # under any namespace
         for name, info in contents.topics.items():
             if name == CLOCK or (wanted is not None and name not in wanted):
                 continue
             profile = qos_from_dict(info.offered_qos_profiles[0] if info.offered_qos_profiles
                                     else {})  # a new profile each: it is changed below
-            if name == events:  # as the topic is now, whatever an older bag recorded
+            if name.endswith(events):  # as the topic is now, whatever an older bag recorded
                 profile.durability = EVENTS_QOS.durability
             # a deep history: a reliable subscriber that matches a moment after the replay
             # has started still gets every message (DDS resends what the history holds)
@@ -141,6 +141,9 @@ def main(args=None) -> int:
         status = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:  # Ctrl-C: rclpy shut the context down under a publish (RCLError)
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -219,16 +219,19 @@ class Planner(Node):
         lift with its gripper still closed), then end the planning."""
         self._stop.set()
         self._wake.set()
-        with self._lock:
-            if self.mode == "stepping" and self._publish_hold():
-                self.mode = "holding"
-                self.get_logger().warning("shutting down: holding the measured joints")
-                self._event("hold", reason="the planner is shutting down")
-                # reliable, but a message still in flight dies with the node
+        try:
+            with self._lock:
+                held = self.mode == "stepping" and self._publish_hold()
+                if held:
+                    self.mode = "holding"
+                    self.get_logger().warning("shutting down: holding the measured joints")
+                    self._event("hold", reason="the planner is shutting down")
+            if held:  # reliable, but a message still in flight dies with the node
                 for pub in (self.pub_traj, self.pub_events):
                     pub.wait_for_all_acked(Duration(seconds=1.0))
-        self.schedule.close()  # first: a long first build would hold the thread's join
-        self._worker.join(timeout=30.0)
+        finally:
+            self.schedule.close()  # first: a long first build would hold the thread's join
+            self._worker.join(timeout=30.0)
 
     def _planning_failed(self, exc: Exception) -> None:
         """The planning thread's hold on an error (not while the node shuts down)."""
@@ -274,7 +277,8 @@ class Planner(Node):
         if self.mode in ("holding", "done"):
             return
         try:
-            self._loop_step()
+            with self._lock:  # mode, the phases and the commands change under it only
+                self._loop_step()
         except Exception as exc:  # noqa: BLE001 (a bug: say where, hold)
             self.get_logger().error(traceback.format_exc())
             with self._lock:
@@ -282,7 +286,8 @@ class Planner(Node):
 
     def _loop_step(self) -> None:
         """Send the gripper commands that are due, run the handshake and the reaction
-        monitor, hand the measured state to the planning, move on to the next phase."""
+        monitor, hand the measured state to the planning, move on to the next phase (under
+        the lock: the planning thread places a phase only if the robot is not held)."""
         now = self.now()
         if self._joints is not None and time.monotonic() - self._joints[2] > self.stale_timeout:
             self._hold(f"joint_states are older than {self.stale_timeout:g} s", kind="hold")
@@ -293,23 +298,21 @@ class Planner(Node):
                 self._hold(self.problem, kind="hold")
             return
         self.problem = ""
-        with self._lock:
-            self._send_commands(now)
-            if self._await_grippers(now) or self._watch_reactions(now):
-                return
+        self._send_commands(now)
+        if self._await_grippers(now) or self._watch_reactions(now):
+            return
         self._measured = (q, now)
-        with self._lock:
-            if self.current is None or (self.following is None and not self.schedule.done):
-                self._wake.set()  # the planning thread has work
-            if self.current is None:
-                return
-            if now >= self.current.t1:
-                if self.following is None and self.schedule.done:
-                    self.mode = "done"
-                    advance = float(self._odom[0][0] - self.schedule.base0.translation[0])
-                    self._event("goal_reached", distance_m=round(advance, 6))
-                elif self.following is not None:
-                    self.current, self.following, self.slowed = self.following, None, False
+        if self.current is None or (self.following is None and not self.schedule.done):
+            self._wake.set()  # the planning thread has work
+        if self.current is None:
+            return
+        if now >= self.current.t1:
+            if self.following is None and self.schedule.done:
+                self.mode = "done"
+                advance = float(self._odom[0][0] - self.schedule.base0.translation[0])
+                self._event("goal_reached", distance_m=round(advance, 6))
+            elif self.following is not None:
+                self.current, self.following, self.slowed = self.following, None, False
 
     def _planning_loop(self) -> None:
         """Build the LRST solvers, then plan each phase when the loop asks for one

@@ -11,8 +11,11 @@ so that the child's Schedule plans exactly the phase the parent asks for.
 """
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
+import os
 import signal
+import sys
 import threading
 import traceback
 
@@ -20,15 +23,26 @@ from .gait import CrawlGait, SingleStep
 from .robots import Robot, load_robot
 from .schedule import Phase, PlanSettings, Schedule
 
+_PR_SET_PDEATHSIG = 1  # prctl(2)
 _JOIN_S = 5.0  # a child that does not stop within this after the request is terminated
+
+
+def _detach_from_group() -> None:
+    """The child leaves the parent's process group: a Ctrl-C or SIGTERM sent to the group
+    (a terminal, a supervisor) is the parent's to handle, and the parent may still need an
+    answer while it stops the robot. It dies with the parent instead (Linux: the parent's
+    death sends it SIGKILL), so that it never outlives a killed planner."""
+    os.setpgid(0, 0)
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() == 1:  # the parent died before that took effect
+        os._exit(0)
 
 
 def _serve(conn, robot_name: str, gait, settings: PlanSettings, goal_distance) -> None:
     """The child: a Schedule of its own, one request at a time until None (or the parent's
-    end: the pipe closes). A Ctrl-C or a SIGTERM reaches the whole process group; the
-    parent decides (it may still need an answer while it stops the robot)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    end: the pipe closes), in a process group of its own."""
+    _detach_from_group()
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     schedule = Schedule(load_robot(robot_name), gait, settings.method, settings.alpha,
                         goal_distance)
@@ -79,7 +93,8 @@ class RemoteSchedule:
             target=_serve, args=(child, robot_name, gait, self._local.settings, goal_distance),
             name="ramp-planning", daemon=True)
         # SIGINT and SIGTERM blocked while the child starts (the mask is inherited) and until
-        # _serve ignores them: a Ctrl-C to the process group during its imports would kill it
+        # it has left the process group: one sent to the group during its imports would kill
+        # it
         mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
         try:
             self._proc.start()
@@ -134,7 +149,7 @@ class RemoteSchedule:
                 finally:
                     self._pipe_lock.release()
                 self._proc.join(_JOIN_S)
-            if self._proc.is_alive():  # (it ignores SIGTERM)
+            if self._proc.is_alive():
                 self._proc.kill()
                 self._proc.join(_JOIN_S)
         self._conn.close()
