@@ -93,3 +93,35 @@ def test_no_orphans_when_the_supervisor_is_killed(tmp_path):
     assert wait_for(lambda: gone(child))
     if not gone(grand):
         os.kill(grand, signal.SIGKILL)
+
+
+# A child that, asked to stop, notes when, takes 0.3 s to finish (a node's last word), and
+# notes when it is done.
+SLOW_TO_STOP = textwrap.dedent("""
+    import signal, sys, time
+    log = sys.argv[1]
+    def stop(*_):
+        open(log, "a").write(f"asked {time.time()}\\n")
+        time.sleep(0.3)
+        open(log, "a").write(f"done {time.time()}\\n")
+        sys.exit(0)
+    signal.signal(signal.SIGINT, stop)
+    open(log, "a").write("ready\\n")
+    time.sleep(600)
+""")
+
+
+def test_stop_takes_one_child_at_a_time_in_order(tmp_path):
+    """The planner is stopped (and has sent its last word) before the simulator and the
+    recorder are asked to stop, not at the same moment."""
+    logs = {n: tmp_path / f"{n}.txt" for n in ("planner", "sim")}
+    with ProcessGroup(tmp_path / "logs") as group:
+        for name, log in logs.items():
+            group.start(name, [sys.executable, "-c", SLOW_TO_STOP, str(log)])
+        assert wait_for(lambda: all(p.exists() and "ready" in p.read_text()
+                                    for p in logs.values()))
+        codes = group.stop(["planner", "sim"])
+    assert codes == {"planner": 0, "sim": 0}
+    times = {n: dict(line.split() for line in p.read_text().splitlines()[1:])
+             for n, p in logs.items()}
+    assert float(times["sim"]["asked"]) >= float(times["planner"]["done"])

@@ -2,8 +2,8 @@
 
 Each child runs in its own session (so a signal reaches its whole process group) and gets
 SIGTERM from the kernel if the supervisor dies (Linux PR_SET_PDEATHSIG), so no orphan is left
-even when the supervisor is killed. ``stop`` asks nicely (SIGINT, as Ctrl-C would), then
-insists (SIGTERM), then kills (SIGKILL), each with a grace period.
+even when the supervisor is killed. ``stop`` asks each child in turn nicely (SIGINT, as Ctrl-C
+would), then insists (SIGTERM), then kills (SIGKILL), each with a grace period.
 """
 from __future__ import annotations
 
@@ -68,19 +68,19 @@ class ProcessGroup:
         return {n: c.process.returncode for n, c in self.children.items() if not c.alive()}
 
     def stop(self, names: list[str] | None = None, grace: float = 10.0) -> dict[str, int]:
-        """Stop the named children (default: all, last started first); their exit codes."""
+        """Stop the named children one after the other, in that order (default: all, last
+        started first), each while the others still run: a planner's last word (its hold)
+        still reaches the simulator and the recorder. Their exit codes."""
         targets = [self.children[n] for n in (names or reversed(list(self.children)))]
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            running = [c for c in targets if c.alive()]
-            if not running:
-                break
-            for child in running:
+        for child in targets:
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+                if not child.alive():
+                    break
                 _signal_group(child, sig)
-            deadline = time.monotonic() + grace
-            while time.monotonic() < deadline and any(c.alive() for c in running):
-                time.sleep(0.02)
-        for child in targets:  # whatever the leader left behind in its group goes too
-            _signal_group(child, signal.SIGKILL)
+                deadline = time.monotonic() + grace
+                while time.monotonic() < deadline and child.alive():
+                    time.sleep(0.02)
+            _signal_group(child, signal.SIGKILL)  # what the leader left in its group goes too
             child.process.wait()
         return {c.name: c.process.returncode for c in targets}
 
