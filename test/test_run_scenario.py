@@ -72,8 +72,10 @@ def test_run_folder_and_summary_recomputed_from_the_bag(run_dir, dual_arm):
         return bool(now) and now[-1] == 1
     forces, moments, pulls = [], [], []
     t0 = next(e["t0"] for e in events if e["kind"] == "phase_start")  # from the step's start
+    end = next(e["t"] for e in events if e["kind"] == "goal_reached") + 0.5  # to its settle
     for t, stamp, m in msgs:
-        if t.endswith("/wrench") and stamp >= t0 and grasping(t.split("/")[2], stamp):
+        if (t.endswith("/wrench") and t0 <= stamp <= end
+                and grasping(t.split("/")[2], stamp)):
             f = np.array([m.wrench.force.x, m.wrench.force.y, m.wrench.force.z])
             forces.append(np.linalg.norm(f))
             moments.append(math.dist((0, 0, 0), (m.wrench.torque.x, m.wrench.torque.y,

@@ -27,6 +27,8 @@ def test_summary_figures(tmp_path, hubrobo):
     bag.put("/grippers/rh/wrench", 1.5, wrench((0.0, 0.0, -7.0)))  # open: not counted
     bag.put("/grippers/rf/state", 2.0, UInt8(data=2))
     bag.put("/grippers/rf/wrench", 2.5, wrench((0.0, 0.0, -9.0)))  # detached: not counted
+    # after the end (the detachment at 2.0) and its 0.5 s settle: not counted either
+    bag.put("/grippers/lf/wrench", 2.6, wrench((0.0, 0.0, -20.0)))
     bag.put("/odom", 0.0, odom((0.10, 0.0, 0.0), 0.0))
     bag.put("/odom", 1.0, odom((0.25, 0.0, 0.0), math.radians(12.0)))
     bag.put("/odom", 2.0, odom((0.22, 0.0, 0.0), math.radians(-5.0)))

@@ -118,7 +118,7 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
         log=print) -> dict:
     """Run ``scenario`` into the run folder ``out``; its summary."""
     from .report import run_report
-    from .summary import summarize
+    from .summary import SETTLE_S, summarize
     check_sections(scenario)
     out.mkdir(parents=True, exist_ok=True)
     if any(out.iterdir()):
@@ -189,7 +189,7 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
                         f"{last_print - wall0:6.1f} s, phases {len(phases)}"
                         + (f", last {phases[-1].get('what')} {phases[-1].get('limb') or ''}"
                            if phases else ""), flush=True)
-            settle = runner.sim_time + 0.5  # let the bag see the end of the motion
+            settle = runner.sim_time + SETTLE_S  # let the bag see the end of the motion
             runner.spin_until(lambda: runner.sim_time >= settle, 10, procs)
             log(f"  {scenario.name}: ended ({end}) at sim {runner.sim_time:.2f} s; stopping")
             procs.stop(["planner", "sim_bridge"])

@@ -11,10 +11,14 @@ from .rundata import RunData, load_run
 
 # The walking direction of every scenario (DESIGN.md: the goal lies ahead along +x).
 WALK_DIRECTION = np.array([1.0, 0.0, 0.0])
+# s of a run after its end (its first terminal event) that its reaction figures include (and
+# that run_scenario records before it stops the nodes): the motion's last reactions
+SETTLE_S = 0.5
 
 
-def grasp_samples(run: RunData, normal: np.ndarray, since: float = -np.inf):
-    """(|F|, |M|, tension) of every wrench sample taken at or after ``since`` while its
+def grasp_samples(run: RunData, normal: np.ndarray, since: float = -np.inf,
+                  until: float = np.inf):
+    """(|F|, |M|, tension) of every wrench sample taken from ``since`` to ``until`` while its
     gripper was grasping.
 
     The wrench is the surface's force on the robot: the surface pulls the robot towards itself
@@ -23,7 +27,7 @@ def grasp_samples(run: RunData, normal: np.ndarray, since: float = -np.inf):
     for limb in run.limbs:
         force, moment = run.force[limb], run.moment[limb]
         for t, f, m in zip(force.t, force.values, moment.values):
-            if t >= since and run.grasping_at(limb, t):
+            if since <= t <= until and run.grasping_at(limb, t):
                 out.append((float(np.linalg.norm(f)), float(np.linalg.norm(m)),
                             max(0.0, -float(f @ normal))))
     return np.array(out).reshape(-1, 3)
@@ -61,11 +65,13 @@ def summarize(bag_dir: str | Path) -> dict:
     from ramp_planner.robots import load_robot
     run = load_run(bag_dir)
     robot = load_robot(run.robot)
-    # reactions from the start of the first phase on: the robot at rest before it, for as
-    # long as start-up takes, would dilute the means by a different amount in every run
+    # reactions from the start of the first phase to SETTLE_S after the end: the robot at
+    # rest before and after, for as long as start-up and shutdown take, would dilute the
+    # means by a different amount in every run
     start = next((float(e["t0"]) for e in run.events
                   if e["kind"] == "phase_start" and "t0" in e), -np.inf)
-    samples = grasp_samples(run, robot.surface_normal, start)
+    end = next((float(e["t"]) for e in run.events if e["kind"] in events.OUTCOMES), np.inf)
+    samples = grasp_samples(run, robot.surface_normal, start, end + SETTLE_S)
     ident = run.identity
     positions = run.base_position.values
     distance = float((positions[-1] - positions[0]) @ WALK_DIRECTION) if len(positions) else 0.0
