@@ -24,10 +24,10 @@ from .robots import Robot, load_robot
 from .schedule import Phase, PlanSettings, Schedule
 
 _PR_SET_PDEATHSIG = 1  # prctl(2)
-_JOIN_S = 5.0  # a child that does not stop within this after the request is terminated
+_JOIN_S = 5.0  # s: a child that has not stopped this long after the request is killed
 
 
-def _detach_from_group() -> None:
+def _detach_from_group(parent_pid: int) -> None:
     """The child leaves the parent's process group: a Ctrl-C or SIGTERM sent to the group
     (a terminal, a supervisor) is the parent's to handle, and the parent may still need an
     answer while it stops the robot. It dies with the parent instead (Linux: the parent's
@@ -35,14 +35,15 @@ def _detach_from_group() -> None:
     os.setpgid(0, 0)
     if sys.platform.startswith("linux"):
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    if os.getppid() == 1:  # the parent died before that took effect
+    if os.getppid() != parent_pid:  # it died before that took effect (adopted: not 1 always)
         os._exit(0)
 
 
-def _serve(conn, robot_name: str, gait, settings: PlanSettings, goal_distance) -> None:
+def _serve(conn, parent_pid: int, robot_name: str, gait, settings: PlanSettings,
+           goal_distance) -> None:
     """The child: a Schedule of its own, one request at a time until None (or the parent's
     end: the pipe closes), in a process group of its own."""
-    _detach_from_group()
+    _detach_from_group(parent_pid)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     schedule = Schedule(load_robot(robot_name), gait, settings.method, settings.alpha,
                         goal_distance)
@@ -90,7 +91,8 @@ class RemoteSchedule:
         context = multiprocessing.get_context("spawn")
         self._conn, child = context.Pipe()
         self._proc = context.Process(
-            target=_serve, args=(child, robot_name, gait, self._local.settings, goal_distance),
+            target=_serve,
+            args=(child, os.getpid(), robot_name, gait, self._local.settings, goal_distance),
             name="ramp-planning", daemon=True)
         # SIGINT and SIGTERM blocked while the child starts (the mask is inherited) and until
         # it has left the process group: one sent to the group during its imports would kill
@@ -140,7 +142,7 @@ class RemoteSchedule:
 
     def close(self) -> None:
         if self._proc.is_alive():
-            # a request still under way (a first build compiling): no goodbye, terminate it
+            # a request still under way (a first build compiling): no goodbye, kill it
             if self._pipe_lock.acquire(timeout=1.0):
                 try:
                     self._conn.send(None)
