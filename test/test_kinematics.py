@@ -78,8 +78,15 @@ def test_target_outside_joint_limits_is_named(hubrobo):
     base = hubrobo.base_placement(q)
     hip = hubrobo.model.jointPlacements[hubrobo.limbs["lf"].joint_ids[0]].translation
     behind = base.act(hip + np.array([-0.05, 0.12, -0.11]))  # 112 deg from the leg's axis
-    with pytest.raises(K.JointLimitError, match=r"lf_joint1=.* not in \[-60.0, 60.0\]"):
+    with pytest.raises(K.JointLimitError,
+                       match=r"limb 'lf'.*lf_joint1 = .* deg, outside \[-60.0, 60.0\]"):
         K.limb_ik_world(hubrobo, q, "lf", behind)
+
+
+@pytest.mark.parametrize("value,limit,text", [(-60.04, -60.0, "-60.04"), (60.0004, 60.0, "60.0004"),
+                                              (75.0, 60.0, "75.0")])
+def test_a_value_past_its_limit_prints_with_the_digits_that_tell_them_apart(value, limit, text):
+    assert K.degrees_past(np.radians(value), np.radians(limit)) == text
 
 
 def test_ik_rejects_nan_and_unknown_limb(hubrobo):

@@ -154,7 +154,8 @@ def fake_robot(probe, names, positions):
     o = Odometry()
     o.pose.pose.position.z, o.pose.pose.orientation.w = 0.11, 1.0
 
-    def publish():
+    def publish():  # stamped now, in the planner's clock (wall time)
+        msg.header.stamp = o.header.stamp = n.get_clock().now().to_msg()
         js.publish(msg)
         odom.publish(o)
     publish.states = dict(zip(("lf", "lh", "rh", "rf"), states))  # to change a gripper's
@@ -202,7 +203,8 @@ def test_the_diagnostic_says_what_the_planning_waits_for(probe, tmp_path, hubrob
 
         def says(st):
             return (st.level == DiagnosticStatus.WARN
-                    and st.message.startswith("waiting for 5 subscribers"))
+                    and st.message.startswith("waiting for 5 subscriber(s) of "
+                                              f"{topics.JOINT_TRAJECTORY}"))
 
         def waiting():  # four diagnostics in a row (2 Hz), none lost to the loop's ticks
             publish()

@@ -70,17 +70,21 @@ def test_run_folder_and_summary_recomputed_from_the_bag(run_dir, dual_arm):
     def grasping(limb, when):
         now = [s for ts, s in states.get(limb, []) if ts <= when]
         return bool(now) and now[-1] == 1
-    forces, moments, pulls = [], [], []
+    forces, moments, pulls, pooled = [], [], [], []
     t0 = next(e["t0"] for e in events if e["kind"] == "phase_start")  # from the step's start
     end = next(e["t"] for e in events if e["kind"] == "goal_reached") + 0.5  # to its settle
     for t, stamp, m in msgs:
-        if (t.endswith("/wrench") and t0 <= stamp <= end
-                and grasping(t.split("/")[2], stamp)):
+        limb = t.split("/")[2] if t.endswith("/wrench") else None
+        if limb and t0 <= stamp <= end and grasping(limb, stamp):
             f = np.array([m.wrench.force.x, m.wrench.force.y, m.wrench.force.z])
-            forces.append(np.linalg.norm(f))
-            moments.append(math.dist((0, 0, 0), (m.wrench.torque.x, m.wrench.torque.y,
-                                                 m.wrench.torque.z)))
             pulls.append(max(0.0, -f[1]))  # the dual-arm's wall faces +y
+            pooled.append(np.linalg.norm(f))
+            if limb == "fixed":  # the reaction figures: the fixed limb's F/T sensor (DESIGN)
+                forces.append(np.linalg.norm(f))
+                moments.append(math.dist((0, 0, 0), (m.wrench.torque.x, m.wrench.torque.y,
+                                                     m.wrench.torque.z)))
+    assert summary["reaction_limbs"] == ["fixed"]
+    assert len(pooled) > len(forces)  # the swing limb grasped too, before and after its step
     for key, values in (("grf_N", forces), ("grm_Nm", moments)):
         assert summary[f"max_{key}"] == pytest.approx(max(values), rel=1e-9)
         assert summary[f"mean_{key}"] == pytest.approx(np.mean(values), rel=1e-9)
@@ -191,10 +195,10 @@ def test_a_planner_can_be_fed_a_replayed_run(run_dir, tmp_path):
             procs.start("planner", [sys.executable, str(ros2_run_path("ramp_planner", "planner")),
                                     "--ros-args", "-p", "robot:=dual_arm", "-p", "method:=bl",
                                     "-p", "use_sim_time:=true",
-                                    # this probe takes the events and the trajectory
-                                    # (no simulator here): the events are not latched, so
-                                    # the planner must wait for the probe to have matched
-                                    "-p", "wait_for_subscribers:=1"])
+                                    # this probe takes the trajectory (no simulator
+                                    # here) and the events
+                                    "-p", "wait_for_subscribers:=1",
+                                    "-p", "wait_for_event_subscribers:=1"])
             procs.start("replay", [sys.executable,
                                    str(ros2_run_path("ramp_bringup_scripts", "replay")),
                                    str(run_dir / "bag"), "--wait", "30", "--topics",

@@ -224,6 +224,51 @@ def test_bad_trajectories_are_rejected_and_the_robot_holds(hubrobo, names, times
     np.testing.assert_array_equal(sim.follower.q_des, held)
 
 
+def test_velocities_beyond_the_urdf_limits_are_rejected_naming_the_joint(hubrobo):
+    sim = Simulator(hubrobo)
+    q0 = sim.joint_positions()
+    limit = hubrobo.model.velocityLimit[-12:]
+    fast = np.zeros(12)
+    fast[4] = 2.0 * limit[4]  # lh_joint2 at twice its URDF speed, for an instant
+    assert not sim.set_trajectory(hubrobo.joint_names, [0.5, 1.0], [q0, q0], [fast, np.zeros(12)])
+    (error,) = [e for e in sim.events if e["kind"] == "error"]
+    assert "velocities beyond the joint limits" in error["reason"]
+    assert hubrobo.joint_names[4] in error["reason"]
+    # at the limit it is accepted
+    at_limit = fast * 0.5
+    assert sim.set_trajectory(hubrobo.joint_names, [0.5, 1.0], [q0, q0], [at_limit, np.zeros(12)])
+
+
+def test_a_start_far_ahead_of_the_clock_is_rejected_with_both_times(hubrobo):
+    sim = Simulator(hubrobo, SimParams(max_start_ahead=10.0))
+    sim.step(500)
+    q0 = sim.joint_positions()
+    wall = 1.797e9  # a sender stamping wall time while the simulator owns /clock
+    assert not sim.set_trajectory(hubrobo.joint_names, [1.0], [q0], start=wall)
+    (error,) = [e for e in sim.events if e["kind"] == "error"]
+    assert "1797000000.000" in error["reason"] and "0.500" in error["reason"]
+    assert "use_sim_time" in error["reason"]
+    assert sim.set_trajectory(hubrobo.joint_names, [1.0], [q0], start=sim.t + 9.0)
+
+
+def test_a_rejected_trajectory_stops_the_one_before_where_it_is(hubrobo):
+    """The rejection holds the robot: what is left of the previous trajectory does not run."""
+    sim = Simulator(hubrobo)
+    sim.command_gripper("lf", False)
+    q0 = sim.joint_positions()
+    goal = q0.copy()
+    goal[:2] += [0.3, 0.3]
+    assert sim.set_trajectory(hubrobo.joint_names, [2.0], [goal], [np.zeros(12)])
+    sim.step(500)  # a quarter of the way
+    assert not sim.set_trajectory(hubrobo.joint_names, [1.0], [[np.nan] * 12])
+    stopped = sim.follower.q_des.copy()
+    assert 0.02 < stopped[0] - q0[0] < 0.28  # it had moved, and not all the way
+    sim.step(2000)
+    np.testing.assert_array_equal(sim.follower.q_des, stopped)
+    np.testing.assert_array_equal(sim.follower.v_des, 0.0)
+    assert abs(sim.joint_positions()[0] - stopped[0]) < 0.01
+
+
 def test_grasp_needs_the_surface_and_release_opens(hubrobo):
     sim = Simulator(hubrobo, SimParams(initial_grasp=False))
     q = sim.q.copy()

@@ -61,6 +61,7 @@ def test_summary_figures(tmp_path, hubrobo):
     assert s["sim_time_s"] == pytest.approx(2.5)
     assert s["wall_time_s"] == pytest.approx(3.5)
     assert s["distance_advanced_m"] == pytest.approx(0.12)
+    assert s["reaction_limbs"] == ["lf", "lh", "rh", "rf"]  # HubRobo: every grasping gripper
     assert s["max_grf_N"] == pytest.approx(5.0)
     assert s["mean_grf_N"] == pytest.approx((5.0 + 0.0 + 3.0 + 1.0) / 4)
     assert s["max_grm_Nm"] == pytest.approx(0.5)
@@ -71,6 +72,27 @@ def test_summary_figures(tmp_path, hubrobo):
         min(manipulability(hubrobo, qq, limb) for qq in (q, bent) for limb in hubrobo.limbs))
     assert s["detachments"] == [{"t": 2.0, "limb": "rf", "pull_N": 0.95}]
     assert s["lrst_solve_ms"] == {"median": 20.0, "max": 30.0}
+
+
+def test_dual_arm_reactions_are_the_fixed_limbs_sensor_alone(tmp_path):
+    """The paper measures the dual-arm's reactions with the F/T sensor under its bolted limb:
+    the swing limb's grasps, before lift-off and after touchdown, are not in the figures
+    (but a pull on it is still the run's largest pull)."""
+    bag = Bag(tmp_path / "bag", scenario="dual_arm_pmd", robot="dual_arm", method="ramp",
+              alpha="0.5")
+    for limb in ("fixed", "swing"):
+        bag.put(f"/grippers/{limb}/state", 0.0, UInt8(data=1))
+    bag.put("/ramp/events", 0.1, String(data=events.encode("phase_start", 0.1, t0=0.1)))
+    bag.put("/grippers/fixed/wrench", 0.5, wrench((0.0, 2.0, 0.0), (0.0, 0.0, 0.3)))
+    bag.put("/grippers/fixed/wrench", 1.0, wrench((0.0, -1.0, 0.0), (0.0, 0.0, 0.1)))
+    bag.put("/grippers/swing/wrench", 0.5, wrench((0.0, -4.0, 0.0), (0.0, 0.0, 0.0)))
+    bag.put("/ramp/events", 1.2, String(data=events.encode("goal_reached", 1.2)))
+    bag.writer.close()
+    s = summarize(tmp_path / "bag")
+    assert s["reaction_limbs"] == ["fixed"]
+    assert (s["max_grf_N"], s["mean_grf_N"]) == (pytest.approx(2.0), pytest.approx(1.5))
+    assert (s["max_grm_Nm"], s["mean_grm_Nm"]) == (pytest.approx(0.3), pytest.approx(0.2))
+    assert s["max_pull_N"] == pytest.approx(4.0)  # the swing limb, along -y into the wall
 
 
 def test_summary_of_a_run_with_no_terminal_event_is_a_timeout(tmp_path):

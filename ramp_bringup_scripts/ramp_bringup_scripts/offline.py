@@ -39,6 +39,8 @@ def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:
     end = t[-1] + settle
     block = max(1, int(round(0.01 / sim.dt)))  # look at the contacts every 10 ms
     pulls, forces, base0 = [], [], sim.base_pose()[0].copy()
+    # the reaction figure as summary.py's: a bolted limb's F/T sensor, else every gripper
+    sensed = np.array([lb in robot.spec.bolted or not robot.spec.bolted for lb in sim.limbs])
     k = 0
     while sim.t < end:
         while k < len(commands) and commands[k][0] <= sim.t + 1e-9:
@@ -48,8 +50,9 @@ def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:
         grasping = np.array([s == 1 for s in sim.states.values()], dtype=bool)
         if grasping.any():
             f = sim.forces[grasping]
-            forces.append(float(np.max(np.linalg.norm(f, axis=1))))
             pulls.append(float(np.max(np.maximum(0.0, -(f @ robot.surface_normal)))))
+        if (grasping & sensed).any():
+            forces.append(float(np.max(np.linalg.norm(sim.forces[grasping & sensed], axis=1))))
         if not grasping.any():
             break  # every gripper is off: the robot floats away
     events = sim.pop_events()

@@ -19,12 +19,12 @@ from functools import partial
 
 import rclpy
 from ramp_msgs_py import qos
+from ramp_msgs_py.lifecycle import run_node
 from ramp_msgs_py.naming import LIMBS
 from ramp_msgs_py.qos import qos_to_dict, subscription_for
 from ramp_msgs_py.topics import design_topics
 from ramp_msgs_py.schemas import message_definition
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from .bag import BagWriter, TopicInfo
@@ -100,6 +100,12 @@ class Recorder(Node):
         if not self.writer.closed:
             self.writer.flush()
 
+    def stop(self) -> None:
+        """Finalise the bag (run_node calls it on SIGINT or SIGTERM, the context still up)."""
+        self.writer.custom_data["wall_end_ns"] = str(time.time_ns())
+        self.writer.close()
+        self.get_logger().info(f"bag {self.writer.dir}: {self.writer.message_count} messages")
+
     @property
     def recorded_topics(self) -> list[str]:
         return list(self._recording)
@@ -132,25 +138,17 @@ def main(args=None) -> int:
     except (FileExistsError, ValueError, OSError) as exc:
         print(f"ramp-record: {exc}", file=sys.stderr)
         return 2
-    rclpy.init(args=argv)
-    node = None
+    expected = None
+    if opts.robot:
+        expected = {n: (t, getattr(qos, p))
+                    for n, (t, p) in design_topics(LIMBS[opts.robot]).items()}
     try:
-        expected = None
-        if opts.robot:
-            expected = {n: (t, getattr(qos, p))
-                        for n, (t, p) in design_topics(LIMBS[opts.robot]).items()}
-        node = Recorder(writer, opts.topics, expected=expected)
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        return run_node(lambda: Recorder(writer, opts.topics, expected=expected), "ramp-record",
+                        argv)
     finally:
-        writer.custom_data["wall_end_ns"] = str(time.time_ns())
-        writer.close()
-        if node is not None:
-            node.get_logger().info(f"bag {opts.out}: {writer.message_count} messages")
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        if not writer.closed:  # the node was never built, or its stop() failed
+            writer.custom_data["wall_end_ns"] = str(time.time_ns())
+            writer.close()
 
 
 if __name__ == "__main__":

@@ -158,6 +158,7 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
                                     # the simulator and the recorder take the trajectory;
                                     # the recorder and this runner the events
                                     "wait_for_subscribers": 2,
+                                    "wait_for_event_subscribers": 2,
                                     "use_sim_time": True, **planner}))
             # the timeout counts from the first phase: starting up (DDS discovery among the
             # processes takes seconds) is not the scenario's time

@@ -17,14 +17,14 @@ SETTLE_S = 0.5
 
 
 def grasp_samples(run: RunData, normal: np.ndarray, since: float = -np.inf,
-                  until: float = np.inf):
-    """(|F|, |M|, tension) of every wrench sample taken from ``since`` to ``until`` while its
-    gripper was grasping.
+                  until: float = np.inf, limbs=None):
+    """(|F|, |M|, tension) of every wrench sample of ``limbs`` (all) taken from ``since`` to
+    ``until`` while its gripper was grasping.
 
     The wrench is the surface's force on the robot: the surface pulls the robot towards itself
     (along -normal) when the gripper is in tension."""
     out = []
-    for limb in run.limbs:
+    for limb in run.limbs if limbs is None else limbs:
         force, moment = run.force[limb], run.moment[limb]
         for t, f, m in zip(force.t, force.values, moment.values):
             if since <= t <= until and run.grasping_at(limb, t):
@@ -72,6 +72,10 @@ def summarize(bag_dir: str | Path) -> dict:
                   if e["kind"] == "phase_start" and "t0" in e), -np.inf)
     end = next((float(e["t"]) for e in run.events if e["kind"] in events.OUTCOMES), np.inf)
     samples = grasp_samples(run, robot.surface_normal, start, end + SETTLE_S)
+    # the reaction figures: a bolted limb's F/T sensor where the robot has one (the paper's
+    # dual-arm measurement), else every grasping gripper
+    sensed = (grasp_samples(run, robot.surface_normal, start, end + SETTLE_S,
+                            robot.spec.bolted) if robot.spec.bolted else samples)
     ident = run.identity
     positions = run.base_position.values
     distance = float((positions[-1] - positions[0]) @ WALK_DIRECTION) if len(positions) else 0.0
@@ -91,10 +95,11 @@ def summarize(bag_dir: str | Path) -> dict:
         "sim_time_s": sim_time,
         "wall_time_s": (int(wall[1]) - int(wall[0])) * 1e-9 if all(wall) else None,
         "distance_advanced_m": distance,
-        "max_grf_N": float(samples[:, 0].max()) if len(samples) else 0.0,
-        "mean_grf_N": float(samples[:, 0].mean()) if len(samples) else 0.0,
-        "max_grm_Nm": float(samples[:, 1].max()) if len(samples) else 0.0,
-        "mean_grm_Nm": float(samples[:, 1].mean()) if len(samples) else 0.0,
+        "reaction_limbs": list(robot.spec.bolted or run.limbs),
+        "max_grf_N": float(sensed[:, 0].max()) if len(sensed) else 0.0,
+        "mean_grf_N": float(sensed[:, 0].mean()) if len(sensed) else 0.0,
+        "max_grm_Nm": float(sensed[:, 1].max()) if len(sensed) else 0.0,
+        "mean_grm_Nm": float(sensed[:, 1].mean()) if len(sensed) else 0.0,
         "max_pull_N": float(samples[:, 2].max()) if len(samples) else 0.0,
         "max_base_attitude_deg": float(attitude.max()) if attitude.size else 0.0,
         "min_manipulability": min_manipulability(robot, run),

@@ -22,8 +22,9 @@ from rclpy.signals import SignalHandlerOptions
 SIGNAL_POLL_S = 0.1  # s: the longest a signal waits to be seen
 
 
-def _on_signals(stopping: threading.Event) -> None:
+def _on_signals(stopping: threading.Event, seen: list) -> None:
     def handler(signum, frame):
+        seen.append(signal.Signals(signum).name)
         stopping.set()
         for sig in (signal.SIGINT, signal.SIGTERM):  # a second one ends the process
             signal.signal(sig, signal.SIG_DFL)
@@ -36,8 +37,8 @@ def run_node(make, name: str, args=None) -> int:
 
     The node may have ``start()`` (called before spinning) and ``stop()`` (called before it
     is destroyed, the context still up), for the threads it owns and its last messages."""
-    stopping = threading.Event()
-    _on_signals(stopping)  # before init: a signal from the start on is an orderly stop
+    stopping, signals = threading.Event(), []
+    _on_signals(stopping, signals)  # before init: a signal from the start on is an orderly stop
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
     try:
@@ -66,6 +67,10 @@ def run_node(make, name: str, args=None) -> int:
             raise
     finally:
         try:
+            if node is not None and rclpy.ok():
+                why = f"on {signals[0]}" if signals else "on an error" if sys.exc_info()[0] \
+                    else "the context was shut down"
+                node.get_logger().info(f"stopping {why}")
             if node is not None and hasattr(node, "stop"):
                 node.stop()
         finally:  # whatever stop() did, the node and the context go

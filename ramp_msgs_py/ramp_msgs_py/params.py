@@ -1,5 +1,6 @@
 """Parameter declarations with descriptors and ranges, shared by the nodes."""
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.parameter import Parameter
 
 
 def float_param(name: str, default: float, lo: float, hi: float, text: str,
@@ -19,3 +20,42 @@ def int_param(name: str, default: int, lo: int, hi: int, text: str, read_only: b
 
 def text_param(name: str, default: str, text: str, read_only: bool = True):
     return name, default, ParameterDescriptor(description=text, read_only=read_only)
+
+
+def declare(node, table) -> None:
+    """Declare a node's parameter table (tuples of the builders above).
+
+    A floating-point parameter also takes an integer, as people type it (``alpha:=1``, ``ros2
+    param set /planner alpha 1``, ``alpha: 1`` in a parameter file): the command line and YAML
+    read ``1`` as an integer, which rclpy refuses for a double. A string is still refused."""
+    doubles = {name for name, default, _ in table if isinstance(default, float)}
+    for name, default, descriptor in table:
+        if name in doubles:
+            node.declare_parameter(name, _start_value(node, name, default), descriptor,
+                                   ignore_override=True)
+        else:
+            node.declare_parameter(name, default, descriptor)
+    # at run time: rclpy calls this before it checks the types (not for the declarations)
+    node.add_pre_set_parameters_callback(
+        lambda params: [_as_double(p) if p.name in doubles else p for p in params])
+
+
+def _start_value(node, name: str, default: float) -> float:
+    """The start-up value (override or default) of a double, an integer one as a float.
+
+    rclpy offers the override only through a declaration; a dynamically typed one reads it
+    whatever its type, and is then replaced by the typed one."""
+    value = node.declare_parameter(name, default,
+                                   ParameterDescriptor(dynamic_typing=True)).value
+    node.undeclare_parameter(name)
+    if isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if not isinstance(value, float):
+        raise ValueError(f"parameter {name} = {value!r}: expected a number")
+    return value
+
+
+def _as_double(param: Parameter) -> Parameter:
+    if param.type_ == Parameter.Type.INTEGER:
+        return Parameter(param.name, Parameter.Type.DOUBLE, float(param.value))
+    return param

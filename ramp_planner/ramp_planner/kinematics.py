@@ -227,7 +227,8 @@ def _limb_ik(robot: Robot, limb: str, target: np.ndarray, ref: np.ndarray) -> np
         best = np.array(min(candidates, key=lambda c: sum(max(lo[i] - c[i], 0.0) +
                                                           max(c[i] - hi[i], 0.0)
                                                           for i in range(3))))
-        bad = [f"{jn}={np.degrees(v):.1f} deg not in [{np.degrees(lo):.1f}, {np.degrees(hi):.1f}]"
+        bad = [f"{jn} = {degrees_past(v, lo if v < lo else hi)} deg, outside "
+               f"[{np.degrees(lo):.1f}, {np.degrees(hi):.1f}]"
                for jn, v, lo, hi in zip(lb.joint_names, best, lb.lower, lb.upper)
                if v < lo - tol or v > hi + tol]
         raise JointLimitError(f"{robot.name} limb {limb!r}: target "
@@ -235,6 +236,15 @@ def _limb_ik(robot: Robot, limb: str, target: np.ndarray, ref: np.ndarray) -> np
     best = min(inside, key=lambda c: (c[0] - rf[0]) ** 2 + (c[1] - rf[1]) ** 2
                + (c[2] - rf[2]) ** 2)
     return np.array([min(max(v, a), b) for v, a, b in zip(best, lo, hi)])  # clipped
+
+
+def degrees_past(value: float, limit: float) -> str:
+    """value (rad) in degrees, with the digits that tell it from the limit it passes."""
+    v, lim = math.degrees(value), math.degrees(limit)
+    for digits in range(1, 10):
+        if f"{v:.{digits}f}" != f"{lim:.{digits}f}":
+            break
+    return f"{v:.{digits}f}"
 
 
 def world_to_base_task(robot: Robot, q: np.ndarray, target_world: np.ndarray,

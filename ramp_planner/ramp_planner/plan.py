@@ -370,12 +370,16 @@ class PhasePlanner:
         if plan.diagnostics["verdict"] != "ok":
             warnings.warn(f"{robot.name} plan ({self.method}, alpha {self.alpha}) is flagged "
                           f"{plan.diagnostics['verdict']}: "
-                          f"{plan.diagnostics.get('failure') or _flag_reason(plan.diagnostics)}",
+                          f"{flag_reason(plan.diagnostics)}",
                           RuntimeWarning, stacklevel=3)
         return plan
 
 
-def _flag_reason(diag: dict) -> str:
+def flag_reason(diag: dict) -> str:
+    """Why a plan's diagnostics flag it: the failure that cut it short, or what diagnose
+    found."""
+    if diag.get("failure"):
+        return diag["failure"]
     if diag["verdict"] == "singular":
         return (f"limbs {diag['singular_limbs']} pass a singular configuration (smallest "
                 f"singular value below {diag['singular_threshold']})")

@@ -23,6 +23,7 @@ import sys
 import threading
 import time
 import traceback
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -36,7 +37,7 @@ from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
 from ramp_msgs_py.enums import GripperState
 from ramp_msgs_py.lifecycle import run_node
-from ramp_msgs_py.params import float_param, int_param, text_param
+from ramp_msgs_py.params import declare, float_param, int_param, text_param
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String, UInt8
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -44,6 +45,7 @@ from visualization_msgs.msg import MarkerArray
 
 from .gait import gait_for
 from .handshake import Handshake, grip_margin
+from .inputs import StampStatus, check_order, check_stamp
 from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
@@ -92,17 +94,34 @@ PARAMETERS = (
     float_param("safety_fraction", 0.7, 0.05, 1.0,
                 "slow down when a support tension passes this fraction of the holding force"),
     float_param("slowdown", 2.0, 1.0, 10.0, "time stretch of the rest of a phase on caution"),
-    float_param("stale_timeout", 2.0, 0.05, 600.0, "hold when joint_states are older, wall s"),
+    float_param("stale_timeout", 2.0, 0.05, 600.0,
+                "hold when joint_states are older (wall s), or stamped further from the "
+                "planner's clock (a clock mismatch: see use_sim_time)"),
     float_param("gripper_timeout", 1.0, 0.05, 60.0,
                 "hold when a gripper has not opened (or grasped) this long after grip_time, s"),
-    float_param("start_delay", 0.2, 0.0, 60.0, "first phase this long after the state, s",
+    # at most sim_bridge's max_start_ahead: a start further ahead is taken for a clock mismatch
+    float_param("start_delay", 0.2, 0.0, 10.0, "first phase this long after the state, s",
                 read_only=True),
     float_param("rate", 50.0, 1.0, 1000.0, "control loop rate, Hz of the node's clock",
                 read_only=True),
     int_param("wait_for_subscribers", 1, 0, 100,
-              "publish the first phase once this many subscribers take trajectories and events"
-              " (a recorder's too: DDS discovery can take seconds)", read_only=True),
+              "publish the first phase once this many subscribers take the joint trajectory "
+              "(a controller; with a recorder, 2)", read_only=True),
+    int_param("wait_for_event_subscribers", 0, 0, 100,
+              "... and this many take ramp/events (run_scenario asks for its recorder and "
+              "itself: DDS discovery can take seconds)", read_only=True),
 )
+ANNOUNCE_EVERY_S = 5.0  # wall s between the log lines of a wait that goes on
+
+
+class JointSample(NamedTuple):
+    """The latest joint_states the planner took."""
+
+    names: list[str]
+    positions: np.ndarray
+    received: float  # wall s (monotonic) of its receipt
+    stamp: float  # its header.stamp, s
+    clock: float  # the node's clock at its receipt, s
 
 
 def _first_line(exc: Exception) -> str:
@@ -118,8 +137,7 @@ class Planner(Node):
 
     def __init__(self, **kwargs):
         super().__init__("planner", **kwargs)
-        for name, default, descriptor in PARAMETERS:
-            self.declare_parameter(name, default, descriptor)
+        declare(self, PARAMETERS)
         get = lambda n: self.get_parameter(n).value  # noqa: E731
         robot_name, method = get("robot"), get("method")
         if robot_name not in SPECS:
@@ -139,7 +157,8 @@ class Planner(Node):
         # there is no standstill to wait in)
         self.handshake = (Handshake(self.grip_time, grip_margin(get("rate"), self.grip_time))
                           if self.grip_time > 0 else None)
-        self.wait_for_subscribers = get("wait_for_subscribers")
+        self.wait_for = (get("wait_for_subscribers"), get("wait_for_event_subscribers"))
+        self.use_sim_time = get("use_sim_time")
         self.limbs = self.robot.limb_names
 
         self.pub_traj = self.create_publisher(JointTrajectory, topics.JOINT_TRAJECTORY,
@@ -160,7 +179,8 @@ class Planner(Node):
                                      qos.LATCHED)
             self.create_subscription(WrenchStamped, topics.gripper_wrench(lb),
                                      lambda m, lb=lb: self._on_wrench(lb, m), qos.STREAM)
-        self._joints = None  # (names, positions, wall time of receipt)
+        self._joints: JointSample | None = None
+        self.dropped_joint_states = 0  # samples refused for a stamp older than the one before
         self._odom = None
         self._states: dict[str, int] = {}
         self._forces: dict[str, np.ndarray] = {}
@@ -169,6 +189,8 @@ class Planner(Node):
         self.mode = "waiting"  # waiting | stepping | holding | done
         self.problem = ""  # the loop's: what it waits for, or why it holds
         self.planning_status = ""  # the planning thread's: what it waits for
+        self.clock_error = ""  # why the stamps and the clock disagree (refused to step)
+        self._said = ("", 0.0)  # the last wait logged, and when (wall s)
         self.slowed = False
         self.plan_times_ms: list[float] = []
         self.create_timer(1.0 / get("rate"), self._tick)
@@ -185,6 +207,13 @@ class Planner(Node):
         self._worker = threading.Thread(target=self._planning_loop, name="planning",
                                         daemon=True)
         self._worker.start()
+        self.get_logger().info(
+            f"{robot_name}: method {method}, alpha {get('alpha'):g}, loop {get('rate'):g} Hz, "
+            f"limbs {', '.join(self.limbs)}, "
+            f"{'simulation time (/clock)' if self.use_sim_time else 'wall time'}; it waits for "
+            f"joint_states, odom, every gripper state and {self.wait_for[0]} trajectory "
+            f"subscriber(s)" + (f", {self.wait_for[1]} event subscriber(s)"
+                                if self.wait_for[1] else ""))
 
     def _apply_tunables(self) -> None:
         """The tunable parameters into the schedule (its next phase) and the monitor."""
@@ -243,8 +272,13 @@ class Planner(Node):
 
     # --- inputs ------------------------------------------------------------------------------
     def _on_joints(self, msg: JointState) -> None:
-        names, pos, _, _, _ = cv.joint_state_to_arrays(msg)
-        self._joints = (names, pos, time.monotonic())
+        names, pos, _, _, stamp = cv.joint_state_to_arrays(msg)
+        order = check_order(stamp, self._joints.stamp if self._joints is not None else None)
+        if not order.ok:  # a sample from another clock or a replay: keep the last good one
+            self.dropped_joint_states += 1
+            self.get_logger().warning(f"dropped: {order.reason}", throttle_duration_sec=5.0)
+            return
+        self._joints = JointSample(names, pos, time.monotonic(), stamp, self.now())
 
     def _on_odom(self, msg: Odometry) -> None:
         self._odom = cv.odometry_to_arrays(msg)
@@ -256,10 +290,15 @@ class Planner(Node):
 
     def _measured_q(self):
         """q from the latest joint_states and odom, or None with self.problem set."""
-        if self._joints is None or self._odom is None or len(self._states) < len(self.limbs):
-            self.problem = "waiting for joint_states, odom and every gripper state"
+        missing = [name for name, have in (("joint_states", self._joints), ("odom", self._odom))
+                   if have is None]
+        states = [lb for lb in self.limbs if lb not in self._states]
+        if states:
+            missing.append(f"the state of gripper(s) {', '.join(states)}")
+        if missing:
+            self.problem = f"waiting for {', '.join(missing)}"
             return None
-        names, pos, _ = self._joints
+        names, pos = self._joints.names, self._joints.positions
         p, quat, _, _, _ = self._odom
         try:
             return configuration(self.robot, names, pos, p, quat)
@@ -289,13 +328,18 @@ class Planner(Node):
         monitor, hand the measured state to the planning, move on to the next phase (under
         the lock: the planning thread places a phase only if the robot is not held)."""
         now = self.now()
-        if self._joints is not None and time.monotonic() - self._joints[2] > self.stale_timeout:
+        if self.mode == "waiting":
+            self._announce()
+        if (self._joints is not None
+                and time.monotonic() - self._joints.received > self.stale_timeout):
             self._hold(f"joint_states are older than {self.stale_timeout:g} s", kind="hold")
             return
         q = self._measured_q()
         if q is None:
             if self.mode == "stepping":
                 self._hold(self.problem, kind="hold")
+            return
+        if not self._on_clock():
             return
         self.problem = ""
         self._send_commands(now)
@@ -313,6 +357,44 @@ class Planner(Node):
                 self._event("goal_reached", distance_m=round(advance, 6))
             elif self.following is not None:
                 self.current, self.following, self.slowed = self.following, None, False
+
+    def _on_clock(self) -> bool:
+        """The latest joint_states' stamp against the node's clock when it came
+        (inputs.check_stamp; a sample that ages is the stale check's); False if the planner
+        must not step: it waits for /clock, refuses to start on a clock mismatch (an ERROR
+        log, event and diagnostic), or holds if it was stepping."""
+        sample = self._joints
+        verdict = check_stamp(sample.stamp, sample.clock, self.stale_timeout, self.use_sim_time,
+                              lambda: self.count_publishers(topics.CLOCK) > 0)
+        if verdict.ok:
+            self.clock_error = ""
+            return True
+        if self.mode == "stepping":
+            self._hold(verdict.reason, kind="error")
+        elif verdict.status is StampStatus.NO_CLOCK:
+            self.problem = verdict.reason
+        else:
+            if not self.clock_error:  # once a mismatch; the log repeats (_announce)
+                self._event("error", reason=verdict.reason)
+            self.clock_error = self.problem = verdict.reason
+        return False
+
+    def _announce(self) -> None:
+        """Log what the planner waits for (or why it refuses to start): when that changes,
+        and every ANNOUNCE_EVERY_S while it goes on."""
+        text = self.clock_error or self.problem or self.planning_status
+        key = "clock" if self.clock_error else text
+        last, at = self._said
+        wall = time.monotonic()
+        if not text or (key == last and wall - at < ANNOUNCE_EVERY_S):
+            return
+        self._said = (key, wall)
+        if self.clock_error:
+            self.get_logger().error(f"not stepping: {text}")
+        elif key == last:
+            self.get_logger().warning(f"still {text}")
+        else:
+            self.get_logger().info(text)
 
     def _planning_loop(self) -> None:
         """Build the LRST solvers, then plan each phase when the loop asks for one
@@ -350,11 +432,16 @@ class Planner(Node):
                 return
             grasping = [n for n, st in self._states.items() if st == GripperState.GRASPING]
             start = q if first else start_of_next(self.robot, self.current, q, stamp, grasping)
-        if first and min(self.pub_traj.get_subscription_count(),
-                         self.pub_events.get_subscription_count()) < self.wait_for_subscribers:
-            self.planning_status = (f"waiting for {self.wait_for_subscribers} "
-                                    "subscribers of the trajectory and the events")
-            return
+        if first:
+            counts = (self.pub_traj.get_subscription_count(),
+                      self.pub_events.get_subscription_count())
+            short = [f"{want} subscriber(s) of {topic} (has {have})"
+                     for want, have, topic in zip(self.wait_for, counts,
+                                                  (topics.JOINT_TRAJECTORY, topics.EVENTS))
+                     if have < want]
+            if short:
+                self.planning_status = f"waiting for {' and '.join(short)}"
+                return
         self.planning_status = ""
         phase = self._plan(start)
         if phase is None:
@@ -384,8 +471,8 @@ class Planner(Node):
             kind = {"singular": "singularity", "joint_limit": "joint_limit"}.get(phase.verdict,
                                                                                "hold")
             with self._lock:
-                self._hold(f"phase {phase.index} ({phase.kind} {phase.limb or ''}) is flagged "
-                           f"{phase.verdict}", kind=kind)
+                self._hold(f"phase {phase.index} ({phase.name}) is flagged {phase.verdict}: "
+                           f"{phase.reason}", kind=kind)
             return None
         return phase
 
@@ -399,6 +486,11 @@ class Planner(Node):
                     lrst_solve_ms=(None if phase.lrst_solve_ms is None
                                    else round(phase.lrst_solve_ms, 3)),
                     alpha_applied=round(min(applied), 4) if applied else None)
+        lrst = "" if phase.lrst_solve_ms is None else f", LRST {phase.lrst_solve_ms:.0f} ms"
+        self.get_logger().info(
+            f"phase {phase.index} ({phase.name}) planned in {self.plan_times_ms[-1]:.0f} ms"
+            f"{lrst}" + (f", alpha applied down to {min(applied):.2f}" if applied else "")
+            + f"; starts at t = {phase.t0:.2f} s, lasts {phase.duration:.2f} s")
         self.commands = sorted(self.commands + phase.commands)
         return phase
 
@@ -431,6 +523,7 @@ class Planner(Node):
         while self.commands and self.commands[0][0] <= now:
             due, limb, what = self.commands.pop(0)
             self.pub_grip[limb].publish(Bool(data=what == "grasp"))
+            self.get_logger().debug(f"gripper {limb}: {what} (due at {due:.3f} s)")
             if self.handshake is not None:
                 self.handshake.sent(limb, due, what == "grasp")
 
@@ -459,6 +552,10 @@ class Planner(Node):
         if held:
             self._event("pause", limb=first.limb, delay_s=round(self.grip_time, 6),
                         waiting_s=round(first.waiting_s, 6))
+            self.get_logger().warning(
+                f"pause: gripper {first.limb} does not yet report "
+                f"{'grasping' if first.verb == 'grasp' else 'open'}; the plan waits "
+                f"{self.grip_time:g} s more ({first.waiting_s:.2f} s so far)")
         return False
 
     def _pause(self, now: float, delay: float) -> bool | None:
@@ -526,6 +623,10 @@ class Planner(Node):
             self.following = None
         self._event("slowdown", phase=cur.index, factor=self.slowdown,
                     rest_s=round(rest, 6), blend_s=round(blend, 6))
+        self.get_logger().warning(
+            f"slowdown: a support gripper's tension passed {self.monitor.safety_fraction:.0%} "
+            f"of the holding force; the rest of phase {cur.index} ({rest:.2f} s) runs "
+            f"{self.slowdown:g}x slower")
         self._publish()
 
     def _hold(self, reason: str, kind: str) -> None:
@@ -542,7 +643,7 @@ class Planner(Node):
         whatever the controller still had to do. False if there are no valid measurements."""
         if self._joints is None:
             return False
-        names, pos, _ = self._joints
+        names, pos = self._joints.names, self._joints.positions
         if len(names) != len(pos) or not np.all(np.isfinite(pos)):
             return False
         self.pub_traj.publish(cv.joint_trajectory(names, [HOLD_S], [list(pos)],
@@ -554,6 +655,8 @@ class Planner(Node):
 
     def _publish_diagnostics(self) -> None:
         level = {"holding": "error", "waiting": "warn"}.get(self.mode, "ok")
+        if self.clock_error:
+            level = "error"
         statuses = [cv.diagnostic_status(
             "planner", level, self.problem or self.planning_status or self.mode,
             {"mode": self.mode, "phase": getattr(self.current, "index", -1),

@@ -33,13 +33,16 @@ class RobotSpec:
     root: str  # "free_flyer" or "planar"
     limbs: tuple[str, ...]
     surface_normal: tuple[float, float, float]  # in the world, the surface faces this way
+    # limbs bolted to the world through a force/torque sensor plate: they never detach, carry
+    # moments, and their sensor is what the experiment measures (the paper's dual-arm)
+    bolted: tuple[str, ...] = ()
 
 
 SPECS = {
     "hubrobo": RobotSpec("hubrobo.urdf", "hubrobo.srdf", "free_flyer",
                          LIMBS["hubrobo"], (0.0, 0.0, 1.0)),
     "dual_arm": RobotSpec("dual_arm.urdf", "dual_arm.srdf", "planar",
-                          LIMBS["dual_arm"], (0.0, 1.0, 0.0)),
+                          LIMBS["dual_arm"], (0.0, 1.0, 0.0), bolted=("fixed",)),
 }
 
 # Rows of a 6-D spatial vector (linear; angular) that a robot can move in: all six in 3-D,

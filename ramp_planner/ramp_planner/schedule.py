@@ -22,7 +22,7 @@ import pinocchio as pin
 from . import kinematics as K
 from .gait import CrawlGait, SingleStep, unit_direction
 from .lrst import LrstWeights, lrst_problem, n_samples
-from .plan import Plan, PhasePlanner
+from .plan import Plan, PhasePlanner, flag_reason
 from .robots import Robot
 from .state import fit_base
 
@@ -60,6 +60,16 @@ class Phase:
     @property
     def verdict(self) -> str:
         return self.plan.diagnostics.get("verdict", "ok")
+
+    @property
+    def reason(self) -> str:
+        """Why the plan is flagged ("" if it is not)."""
+        return "" if self.verdict == "ok" else flag_reason(self.plan.diagnostics)
+
+    @property
+    def name(self) -> str:
+        """"leg lh", "base"."""
+        return f"{self.kind} {self.limb}" if self.limb else self.kind
 
     @property
     def commands(self) -> list[tuple[float, str, str]]:

@@ -11,6 +11,7 @@ Follower semantics (JTC's):
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,14 +33,16 @@ class Trajectory:
 
 
 def make_trajectory(robot_joints, names, times, positions, velocities=None,
-                    start: float = 0.0, lower=None, upper=None) -> Trajectory:
+                    start: float = 0.0, lower=None, upper=None,
+                    velocity_limit=None) -> Trajectory:
     """Check a JointTrajectory's content and reorder it to ``robot_joints``.
 
     Rejects (TrajectoryError, saying what is wrong): unknown, duplicate or missing joints, no
     points, times that are not finite or do not strictly increase from >= 0, positions or
     velocities of the wrong size or not finite, a non-finite start; as ros2_control's
     joint_trajectory_controller by default, a last point with a nonzero velocity; positions
-    outside [lower, upper] (in ``robot_joints`` order) when limits are given.
+    outside [lower, upper] and velocities beyond velocity_limit (the URDF's, in
+    ``robot_joints`` order) when they are given.
     """
     robot_joints = list(robot_joints)
     names = list(names)
@@ -67,6 +70,13 @@ def make_trajectory(robot_joints, names, times, positions, velocities=None,
         if np.any(np.abs(vel[-1]) > 1e-9):
             raise TrajectoryError("the last point's velocity must be zero "
                                   f"(got {np.round(vel[-1], 6).tolist()})")
+        if velocity_limit is not None:
+            limit = np.asarray(velocity_limit, dtype=float)
+            over = np.flatnonzero(np.any(np.abs(vel) > limit * (1.0 + 1e-6), axis=0))
+            if over.size:
+                raise TrajectoryError("velocities beyond the joint limits: " + ", ".join(
+                    f"{robot_joints[j]} {np.abs(vel[:, j]).max():.4g} rad/s > {limit[j]:g}"
+                    for j in over))
     if lower is not None and upper is not None:
         bad = np.flatnonzero(np.any((pos < np.asarray(lower) - 1e-9)
                                     | (pos > np.asarray(upper) + 1e-9), axis=0))
@@ -110,17 +120,24 @@ class TrajectoryFollower:
         self._start = -np.inf
         self.active = False
 
-    def accept(self, traj: Trajectory, now: float, q_now: np.ndarray, v_now: np.ndarray) -> None:
+    def accept(self, traj: Trajectory, now: float, q_now: np.ndarray, v_now: np.ndarray,
+               max_ahead: float = math.inf) -> None:
         """Replace the current trajectory by ``traj`` (start 0 -> now), as ros2_control's
         joint_trajectory_controller does: from the state at receipt, interpolate towards the
         first point still ahead (reached at start + time_from_start), then along the points.
-        It never waits for a future start; points already in the past are dropped. A
-        trajectory that ends before ``now`` is refused (TrajectoryError)."""
+        It never waits for a future start; points already in the past are dropped. Refused
+        (TrajectoryError): a trajectory that ends before ``now``, or one that starts more than
+        ``max_ahead`` s after it (a sender on another clock: wall time against /clock)."""
         start = now if traj.start == 0.0 else traj.start
         abs_t = start + traj.times
         if abs_t[-1] <= now:
             raise TrajectoryError(f"the trajectory ended at t = {abs_t[-1]:.6f} s, before "
                                   f"its receipt at t = {now:.6f} s")
+        if start - now > max_ahead:
+            raise TrajectoryError(
+                f"the trajectory starts at t = {start:.3f} s, {start - now:.3f} s after its "
+                f"receipt at t = {now:.3f} s (more than {max_ahead:g} s ahead): is the sender "
+                "on another clock? Nodes driving the simulator need use_sim_time:=true")
         ahead = abs_t > now
         knots = np.concatenate([[now], abs_t[ahead]])
         pos = np.vstack([q_now, traj.positions[ahead]])
@@ -148,6 +165,13 @@ class TrajectoryFollower:
         self.active = True
         self.q_des[:] = q_now
         self.v_des[:] = v_now
+
+    def hold(self, t: float) -> None:
+        """Stop at the setpoint of time t, with zero velocity: the rest is dropped."""
+        self.sample(t)
+        self.v_des[:] = 0.0
+        self._last = self.q_des.copy()
+        self.active = False
 
     def sample(self, t: float) -> None:
         """Update q_des, v_des for time t (monotone calls are the fast path)."""

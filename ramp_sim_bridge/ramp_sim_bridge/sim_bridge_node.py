@@ -26,7 +26,7 @@ from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
 from ramp_msgs_py.lifecycle import run_node
-from ramp_msgs_py.params import float_param, int_param
+from ramp_msgs_py.params import declare, float_param, int_param
 from ramp_msgs_py.enums import GripperState
 from ramp_planner.robots import SPECS, load_robot
 from rosgraph_msgs.msg import Clock
@@ -60,6 +60,9 @@ PARAMETERS = (
     _float("pd_kd", 0.05, 0.0, 1e3, "HubRobo PD torque loop: damping, N m s/rad"),
     _float("velocity_kp", 5.0, 0.0, 1e4, "dual-arm velocity control: position gain, 1/s"),
     _float("velocity_kv", 5.0, 0.0, 1e4, "dual-arm velocity servo: gain, N m s/rad"),
+    _float("max_start_ahead", 10.0, 0.1, 3600.0,
+           "refuse a trajectory that starts further ahead of the clock (a sender on another "
+           "clock), s"),
     _int("physics_rate", 1000, 100, 100000, "physics steps per simulated second"),
     _float("publish_rate", 100.0, 1.0, 10000.0, "streams per simulated second"),
     _float("diagnostics_rate", 10.0, 0.1, 1000.0, "diagnostics per simulated second"),
@@ -74,8 +77,7 @@ class SimBridge(Node):
 
     def __init__(self, **kwargs):
         super().__init__("sim_bridge", **kwargs)
-        for name, default, descriptor in PARAMETERS:
-            self.declare_parameter(name, default, descriptor)
+        declare(self, PARAMETERS)
         get = lambda n: self.get_parameter(n).value  # noqa: E731
         robot_name = get("robot")
         if robot_name not in SPECS:
@@ -90,7 +92,8 @@ class SimBridge(Node):
             kd=get("velocity_kv") if velocity else get("pd_kd"),
             torsional_stiffness=get("torsional_stiffness"),
             torsional_damping=get("torsional_damping"),
-            initial_grasp=get("initial_grasp")).validate()
+            initial_grasp=get("initial_grasp"),
+            max_start_ahead=get("max_start_ahead")).validate()
         self.rtf = get("real_time_factor")
         self.chunk = int(round(params.physics_rate / get("publish_rate")))
         if self.chunk < 1:
@@ -139,6 +142,7 @@ class SimBridge(Node):
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout=5.0)
+        self.get_logger().info(f"physics stopped at t = {self.sim.t:.3f} s (simulation time)")
 
     # --- commands (executor thread: queue only) ----------------------------------------------
     def _on_trajectory(self, msg: JointTrajectory) -> None:

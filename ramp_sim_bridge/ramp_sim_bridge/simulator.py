@@ -21,8 +21,6 @@ from .joint_control import PDTorque, TrajectoryError, TrajectoryFollower, Veloci
 
 G0 = 9.80665  # m/s^2, one standard gravity
 
-# Limbs bolted to the world (never detach; carry moments): the dual-arm's F/T-sensor plate.
-BOLTED = {"dual_arm": ("fixed",)}
 # Joint control of each robot (the paper: PD torque for HubRobo, velocity control for the
 # dual-arm's servos).
 CONTROL = {"hubrobo": "pd_torque", "dual_arm": "velocity"}
@@ -43,6 +41,9 @@ class SimParams:
     torsional_stiffness: float = 50.0     # N m/rad, bolted limb only
     torsional_damping: float = 0.5        # N m s/rad, bolted limb only
     initial_grasp: bool = True            # start with every gripper grasping at the stance
+    # s: a trajectory starting further ahead of the clock is refused. A planner stamps its
+    # phases a fraction of a second ahead; decades ahead is a sender on wall time.
+    max_start_ahead: float = 10.0
 
     @classmethod
     def for_robot(cls, robot: str, **overrides) -> "SimParams":
@@ -65,6 +66,7 @@ class SimParams:
             "kd": self.kd >= 0.0,
             "torsional_stiffness": self.torsional_stiffness >= 0.0,
             "torsional_damping": self.torsional_damping >= 0.0,
+            "max_start_ahead": self.max_start_ahead > 0.0,
         }
         for f in fields(self):
             value = getattr(self, f.name)
@@ -110,7 +112,7 @@ def _check_step(robot: Robot, p: SimParams, dt: float, q: np.ndarray) -> None:
     m, inertia = effective_inertias(robot, q)
     springs = [("contact_stiffness", "contact_damping", p.contact_stiffness, p.contact_damping,
                 m, "kg")]
-    if BOLTED.get(robot.name):
+    if robot.spec.bolted:
         springs.append(("torsional_stiffness", "torsional_damping", p.torsional_stiffness,
                         p.torsional_damping, inertia, "kg m^2"))
     for k_name, d_name, k, d, mass, unit in springs:
@@ -142,7 +144,7 @@ class Simulator:
         self.steps = 0
         self.dyn = FloatingDynamics(robot, robot.stance_q() if q0 is None else q0, p.gravity)
         self.limbs = robot.limb_names
-        self.contacts = ContactSet(self.limbs, BOLTED.get(robot.name, ()), robot.surface_normal,
+        self.contacts = ContactSet(self.limbs, robot.spec.bolted, robot.surface_normal,
                                    p.contact_stiffness, p.contact_damping, p.holding_force,
                                    p.grasp_tolerance, self.dt, p.torsional_stiffness,
                                    p.torsional_damping)
@@ -171,7 +173,7 @@ class Simulator:
         self.controller.tau = self.tau_full[self._vs]  # the controller writes in place
         # The inlined loop (HubRobo): no bolted limb, PD torque with one gain per kind. Its PD
         # reads the joint velocities from row 1 of a (2, nv) buffer that holds v.
-        self._fast = (not BOLTED.get(robot.name) and self.control == "pd_torque"
+        self._fast = (not robot.spec.bolted and self.control == "pd_torque"
                       and np.ptp(self.controller.kp) == 0 and np.ptp(self.controller.kd) == 0)
         buffer = np.zeros((2, model.nv))
         buffer[1] = self.dyn.v
@@ -189,16 +191,20 @@ class Simulator:
     # --- commands -------------------------------------------------------------------------
     def set_trajectory(self, names, times, positions, velocities=None,
                        start: float = 0.0) -> bool:
-        """Accept a trajectory (start 0 = now), or reject it with an ``error`` event and
-        keep holding. Returns whether it was accepted."""
+        """Accept a trajectory (start 0 = now), or reject it with an ``error`` event: then the
+        joints stop where their setpoint is now (what is left of the previous trajectory
+        came from the same sender, which has lost its way). Returns whether it was
+        accepted."""
         model = self.robot.model
         try:
             traj = make_trajectory(self._model_joints, names, times, positions, velocities, start,
                                    model.lowerPositionLimit[self._qs],
-                                   model.upperPositionLimit[self._qs])
+                                   model.upperPositionLimit[self._qs],
+                                   model.velocityLimit[self._vs])
             self.follower.accept(traj, self.t, self.dyn.q[self._qs].copy(),
-                                 self.dyn.v[self._vs].copy())
+                                 self.dyn.v[self._vs].copy(), self.params.max_start_ahead)
         except TrajectoryError as exc:
+            self.follower.hold(self.t)
             self.emit("error", what="trajectory rejected", reason=str(exc))
             return False
         return True
