@@ -4,16 +4,9 @@ import subprocess
 
 import pytest
 
-from ramp_bringup_scripts.paper import MAX_DOMAIN_ID, domain_ids, longest_first
+from ramp_bringup_scripts.paper import longest_first
 from ramp_bringup_scripts.rundata import load_run
 from test_workspace import ros2_run_path
-
-
-def test_domain_ids_avoid_the_callers_and_wrap():
-    assert domain_ids(7, 3) == [8, 9, 10]
-    assert domain_ids(MAX_DOMAIN_ID, 2) == [0, 1]
-    with pytest.raises(ValueError, match="at most"):
-        domain_ids(0, MAX_DOMAIN_ID + 1)
 
 
 def test_longest_scenarios_go_first():

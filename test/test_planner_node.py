@@ -159,6 +159,7 @@ def fake_robot(probe, names, positions):
         js.publish(msg)
         odom.publish(o)
     publish.states = dict(zip(("lf", "lh", "rh", "rf"), states))  # to change a gripper's
+    publish.joints = js  # to publish other joint states
     return publish
 
 
@@ -274,9 +275,62 @@ def test_an_empty_or_nan_wrench_is_survived(probe, tmp_path, hubrobo):
             wrench.publish(bad)
             return any(e["kind"] == "phase_start" for e in probe.events)
         probe.wait_for(planned, "a first phase despite the wrenches", timeout=120, procs=procs)
+
+        def diagnosed():  # the dropped wrenches are counted where a monitor sees them
+            publish()
+            wrench.publish(bad)
+            st = probe.diag.get("planner: inputs")
+            return st is not None and st.level == DiagnosticStatus.WARN and "wrenches" in \
+                st.message and int(dict((kv.key, kv.value) for kv in st.values)["wrenches"]) > 0
+        probe.wait_for(diagnosed, "the dropped wrenches in a diagnostic", timeout=30,
+                       procs=procs)
         assert procs.exited() == {}
     for msg in probe.trajectories:
         assert all(np.all(np.isfinite(p.positions)) for p in msg.points)
+
+
+def test_joint_states_stamped_before_the_one_before_are_dropped_and_counted(probe, tmp_path,
+                                                                            hubrobo):
+    q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("planner", run(PLANNER, "robot:=hubrobo"))
+        publish = fake_robot(probe, list(hubrobo.joint_names), q)
+        old = JointState(name=list(hubrobo.joint_names), position=q)
+        old.header.stamp.sec = 1  # 1970: from another clock, or a replay behind the robot
+
+        def counted():
+            publish()
+            publish.joints.publish(old)
+            st = probe.diag.get("planner: inputs")
+            return st is not None and int(dict((kv.key, kv.value)
+                                               for kv in st.values)["joint_states"]) > 0
+        probe.wait_for(counted, "the dropped joint_states in a diagnostic", timeout=60,
+                       procs=procs)
+        log = (tmp_path / "logs" / "planner.log").read_text()
+    assert "older than the one before it" in log
+
+
+def test_an_unknown_gripper_state_is_an_error_hold(probe, tmp_path, hubrobo):
+    """A support reporting 7: not grasping, and an error the planner holds on (a pull on it
+    would otherwise go unwatched)."""
+    q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("planner", run(PLANNER, "robot:=hubrobo"))
+        publish = fake_robot(probe, list(hubrobo.joint_names), q)
+
+        def planned():
+            publish()
+            return any(e["kind"] == "phase_start" for e in probe.events)
+        probe.wait_for(planned, "a first phase", timeout=120, procs=procs)
+        publish.states["rf"].publish(UInt8(data=7))
+
+        def held():  # the event, and the hold at the controller
+            publish()
+            return any(e["kind"] == "error" for e in probe.events) and \
+                bool(probe.trajectories) and len(probe.trajectories[-1].points) == 1
+        probe.wait_for(held, "the error hold", timeout=30, procs=procs)
+    (error,) = [e for e in probe.events if e["kind"] == "error"]
+    assert "gripper rf reports state 7" in error["reason"]
 
 
 def test_stale_joint_states_make_it_hold_with_an_error(probe, tmp_path, hubrobo):
@@ -531,3 +585,60 @@ def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo,
         assert "error" not in kinds
         # it waited about as long as the gripper took, a grip_time (0.1 s) at a time
         assert 0.25 <= pauses[-1]["waiting_s"] <= opens_after + 0.1
+
+
+@pytest.mark.parametrize("bad", ["nan", "names", "length"])
+def test_bad_joint_states_in_a_live_walk_hold_the_robot_and_nothing_detaches(
+        probe, tmp_path, hubrobo, bad):
+    """A 0.2 s burst of bad joint_states beside the simulator's, in the middle of a swing: the
+    planner holds, and its hold reaches the controller whatever the bad samples held (the
+    robot's own joints, finite, inside the limits), so no phase runs on without its gripper
+    commands and nothing detaches."""
+    latest = {}
+
+    def on_joints(msg):
+        if list(msg.name) == list(hubrobo.joint_names) and np.all(np.isfinite(msg.position)):
+            latest["msg"] = msg  # the simulator's (the probe hears its own bad ones too)
+    probe.node.create_subscription(JointState, topics.JOINT_STATES, on_joints, qos.STREAM)
+    inject = probe.node.create_publisher(JointState, topics.JOINT_STATES, qos.STREAM)
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("sim_bridge", run(SIM, "robot:=hubrobo"))
+        procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=ramp", "alpha:=0.5",
+                                   "use_sim_time:=true"))
+        probe.wait_for(lambda: any(e["kind"] == "released" for e in probe.events),
+                       "the first swing under way", timeout=120, procs=procs)
+        before = len(probe.trajectories)
+        burst_end = time.monotonic() + 0.2
+        while time.monotonic() < burst_end:
+            good = latest["msg"]
+            msg = JointState(header=good.header, name=list(good.name),
+                             position=list(good.position))
+            if bad == "nan":
+                msg.position[4] = math.nan
+            elif bad == "names":
+                msg.name[4] = "lh_jointX"
+            else:
+                msg.position = msg.position[:-1]
+            inject.publish(msg)
+            probe.executor.spin_once(timeout_sec=0.01)
+        probe.wait_for(lambda: any(e["kind"] == "hold" for e in probe.events), "the hold",
+                       timeout=30, procs=procs)
+        hold_t = next(e["t"] for e in probe.events if e["kind"] == "hold")
+        # the robot held for 3 s of simulated time: nothing detached
+        probe.wait_for(lambda: probe.odom is not None
+                       and cv.from_time(probe.odom.header.stamp) > hold_t + 3.0,
+                       "3 s after the hold", timeout=60, procs=procs)
+    kinds = [e["kind"] for e in probe.events]
+    assert "detached" not in kinds and "grasp_failed" not in kinds, probe.events
+    hold = next(e for e in probe.events if e["kind"] == "hold")
+    assert "bad measured state" in hold["reason"]
+    after = probe.trajectories[before:]
+    assert after and len(after[-1].points) == 1, "no hold reached the controller"
+    point = after[-1].points[0]
+    assert list(after[-1].joint_names) == list(hubrobo.joint_names)
+    lower = np.concatenate([lb.lower for lb in hubrobo.limbs.values()])
+    upper = np.concatenate([lb.upper for lb in hubrobo.limbs.values()])
+    assert np.all(np.isfinite(point.positions)) and np.allclose(point.velocities, 0.0)
+    assert np.all(lower <= point.positions) and np.all(point.positions <= upper)
+    # nothing was accepted after the hold: the simulator reported no rejection of it
+    assert not any(e["kind"] == "error" for e in probe.events), probe.events

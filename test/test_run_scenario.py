@@ -20,10 +20,11 @@ TERMINAL = {"goal_reached": "success", "detached": "detached", "singularity": "s
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "dual_arm_lrst"
     res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
-                          "--scenario", "dual_arm_lrst", "--out", str(out)],
+                          "--scenario", "dual_arm_lrst", "--out", str(out), "--domain", "auto"],
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert "sim" in res.stdout and "ended (" in res.stdout  # progress on the console
+    assert "on ROS_DOMAIN_ID" in res.stdout  # a free one, picked by --domain auto
     return out
 
 
@@ -151,7 +152,7 @@ def test_a_crashing_child_ends_the_run_as_an_error_and_leaves_no_process(tmp_pat
                    "timeout_s: 5.0\nsim:\n  contact_stiffness: -1.0\n")
     out = tmp_path / "run"
     res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
-                          "--scenario", str(bad), "--out", str(out)],
+                          "--scenario", str(bad), "--out", str(out), "--domain", "auto"],
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())

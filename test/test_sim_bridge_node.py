@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import rclpy
 from ament_index_python.packages import get_package_prefix
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
@@ -42,9 +42,9 @@ EXE = _executable()
 class Probe:
     """A test node that keeps the latest message of every sim_bridge topic."""
 
-    def __init__(self, context, proc=None):
+    def __init__(self, context, proc=None, namespace=None):
         self.proc = proc
-        self.node = Node("probe", context=context)
+        self.node = Node("probe", context=context, namespace=namespace)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.latest, self.events, self.joints_after = {}, [], []
@@ -217,3 +217,57 @@ def test_parameters_are_refused_while_it_runs(bridge):
     future = client.get_parameters(["contact_stiffness"])
     bridge.wait_for(future.done, "the get_parameters response")
     assert future.result().values[0].double_value == 4000.0
+
+
+def test_a_diverged_simulation_is_an_error_on_every_channel_and_exits_1():
+    """When the physics can no longer go on (here a non-finite velocity, injected 2 s in), the
+    node says so in an error event and an ERROR diagnostic, and the process ends with code 1:
+    a node that lives on publishing nothing would look alive to a supervisor."""
+    import signal
+    import threading
+
+    from ramp_msgs_py.lifecycle import run_node
+    from ramp_sim_bridge.sim_bridge_node import SimBridge
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    probe = Probe(context, namespace="/diverging")  # apart from the module's bridge
+    done = threading.Event()
+
+    def spin():
+        while not done.is_set():
+            probe.executor.spin_once(timeout_sec=0.05)
+    spinner = threading.Thread(target=spin)
+    spinner.start()
+
+    def make():
+        node = SimBridge()
+        step = node.sim.step
+
+        def diverging(n):
+            step(n)
+            if node.sim.t >= 2.0:
+                node.sim.dyn.v[0] = math.inf
+        node.sim.step = diverging
+        return node
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        code = run_node(make, "sim_bridge", ["sim_bridge", "--ros-args", "-r",
+                                             "__ns:=/diverging"])
+        deadline = time.monotonic() + 10.0
+        while not any(e["kind"] == "error" for e in probe.events):
+            assert time.monotonic() < deadline, "no error event"
+            time.sleep(0.05)
+    finally:
+        for s, h in handlers.items():
+            signal.signal(s, h)
+        done.set()
+        spinner.join()
+        probe.executor.shutdown()
+        probe.node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert code == 1
+    (error,) = [e for e in probe.events if e["kind"] == "error"]
+    assert error["what"] == "simulation diverged" and "non-finite" in error["reason"]
+    timing = next(s for s in probe.latest["diagnostics"].status
+                  if s.name == "sim_bridge: timing")
+    assert timing.level == DiagnosticStatus.ERROR and "diverged" in timing.message

@@ -19,19 +19,13 @@ import sys
 import time
 from pathlib import Path
 
+from . import domains
+from .domains import pick_free
 from .processes import ProcessGroup
 from .run_scenario import executable
 from .scenarios import load_scenario, scenario_names
 
-MAX_DOMAIN_ID = 232  # the largest domain id whose DDS ports stay valid
 PROGRESS_PERIOD = 10.0  # wall s between progress lines
-
-
-def domain_ids(base: int, count: int) -> list[int]:
-    """``count`` domain ids other than ``base`` (the caller's), next to it, wrapping."""
-    if count > MAX_DOMAIN_ID:
-        raise ValueError(f"at most {MAX_DOMAIN_ID} runs at once, not {count}")
-    return [(base + k) % (MAX_DOMAIN_ID + 1) for k in range(1, count + 1)]
 
 
 def longest_first(names: list[str]) -> list[str]:
@@ -72,17 +66,18 @@ def run_all(names: list[str], out: Path, jobs: int, log=print) -> dict[str, dict
     out.mkdir(parents=True, exist_ok=True)
     if any(out.iterdir()):
         raise FileExistsError(f"output folder {out} is not empty")
-    base = int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
-    free = domain_ids(base, min(jobs, len(names)))
+    slots = min(jobs, len(names))
     queue, running, codes = longest_first(names), {}, {}
     wall0, last = time.monotonic(), 0.0
     with ProcessGroup(out / "logs") as procs:
         while queue or running:
-            while queue and free:
+            while queue and len(running) < slots:
                 k = next_to_start(queue, list(running))
                 if k is None:
                     break
-                name, domain = queue.pop(k), free.pop(0)
+                # a domain no other run is on (this one's own runs included)
+                name = queue.pop(k)
+                domain = pick_free(exclude={domains.current(), *running.values()})
                 env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
                 procs.start(name, executable("ramp_bringup_scripts", "run_scenario")
                             + ["--scenario", name, "--out", str(out / name)], env=env)
@@ -91,7 +86,7 @@ def run_all(names: list[str], out: Path, jobs: int, log=print) -> dict[str, dict
                     flush=True)
             for name, code in procs.exited().items():
                 if name in running:
-                    free.append(running.pop(name))
+                    running.pop(name)
                     codes[name] = code
                     summary = out / name / "summary.json"
                     outcome = (json.loads(summary.read_text())["outcome"] if summary.exists()

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -27,6 +28,7 @@ from ramp_msgs_py.naming import LIMBS
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
+from . import domains
 from .bag import METADATA
 from .processes import ProcessGroup
 from .scenarios import Scenario, load_scenario
@@ -115,11 +117,16 @@ def check_sections(scenario: Scenario) -> None:
 
 
 def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
-        log=print) -> dict:
-    """Run ``scenario`` into the run folder ``out``; its summary."""
+        log=print, domain: int | None = None) -> dict:
+    """Run ``scenario`` into the run folder ``out`` on ROS domain ``domain`` (this process's
+    by default), which must be free (domains.check_free); its summary."""
     from .report import run_report
     from .summary import SETTLE_S, summarize
     check_sections(scenario)
+    domain = domains.current() if domain is None else domain
+    domains.check_free(domain)  # before anything of ours is on it
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    log(f"  {scenario.name}: on ROS_DOMAIN_ID {domain}")
     out.mkdir(parents=True, exist_ok=True)
     if any(out.iterdir()):
         raise FileExistsError(f"run folder {out} is not empty")
@@ -131,18 +138,18 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
     holding = sim.get("holding_force", 0.9)
     meta = [f"scenario={scenario.name}", f"robot={scenario.robot}",
             f"method={scenario.method}", f"alpha={scenario.alpha}", f"holding_force={holding}"]
-    rclpy.init()
+    rclpy.init(domain_id=domain)
     runner = Runner()
     try:
         with ProcessGroup(out / "logs") as procs:
             procs.start("record", executable("ramp_bringup_scripts", "record")
                         + ["--out", str(out / "bag"), "--robot", scenario.robot, "--meta", *meta]
-                        + ros_args({"use_sim_time": True}))
+                        + ros_args({"use_sim_time": True}), env=env)
             if not runner.spin_until(lambda: "ramp_recorder" in runner.get_node_names(), 60,
                                      procs):
                 raise RuntimeError(f"the recorder did not start: {procs.exited()}")
             procs.start("sim_bridge", executable("ramp_sim_bridge", "sim_bridge")
-                        + ros_args({"robot": scenario.robot, **sim}))
+                        + ros_args({"robot": scenario.robot, **sim}), env=env)
             # the bag must be receiving the simulator's streams (not only subscribed to them:
             # DDS matches each topic on its own, seconds apart here) before anything moves
             streams = sim_streams(scenario.robot)
@@ -159,7 +166,7 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
                                     # the recorder and this runner the events
                                     "wait_for_subscribers": 2,
                                     "wait_for_event_subscribers": 2,
-                                    "use_sim_time": True, **planner}))
+                                    "use_sim_time": True, **planner}), env=env)
             # the timeout counts from the first phase: starting up (DDS discovery among the
             # processes takes seconds) is not the scenario's time
             t_start, wall0, last_print = None, time.monotonic(), 0.0
@@ -206,6 +213,13 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
     return summary
 
 
+def _domain_id(text: str) -> int:
+    if not text.isdigit() or int(text) > domains.MAX_DOMAIN_ID:
+        raise ValueError(f"--domain takes an id from 0 to {domains.MAX_DOMAIN_ID} or auto, "
+                         f"not {text!r}")
+    return int(text)
+
+
 def main(args=None) -> int:
     parser = argparse.ArgumentParser(prog="ramp-run-scenario",
                                      description=__doc__.splitlines()[0])
@@ -213,11 +227,16 @@ def main(args=None) -> int:
     parser.add_argument("--out", required=True, help="the run folder to create")
     parser.add_argument("--real-time-factor", type=float, default=None,
                         help="override the scenario's simulator speed")
+    parser.add_argument("--domain", default=None, metavar="ID|auto",
+                        help="the ROS_DOMAIN_ID to run on (default: the environment's); it "
+                        "must be free of other nodes; auto picks a free one")
     argv = sys.argv[1:] if args is None else args
     opts, _ = parser.parse_known_args(argv)
     try:
         scenario = load_scenario(opts.scenario)
-        summary = run(scenario, Path(opts.out), opts.real_time_factor)
+        domain = (domains.pick_free() if opts.domain == "auto"
+                  else None if opts.domain is None else _domain_id(opts.domain))
+        summary = run(scenario, Path(opts.out), opts.real_time_factor, domain=domain)
     except (ValueError, FileExistsError, FileNotFoundError, RuntimeError) as exc:
         print(f"ramp-run-scenario: {exc}", file=sys.stderr)
         return 2

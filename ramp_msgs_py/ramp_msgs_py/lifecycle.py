@@ -33,7 +33,8 @@ def _on_signals(stopping: threading.Event, seen: list) -> None:
 
 
 def run_node(make, name: str, args=None) -> int:
-    """Run the node ``make()`` builds; exit code 1 with a message on bad parameters.
+    """Run the node ``make()`` builds; exit code 1 with a message on bad parameters, or when
+    the node sets ``failure`` (its threads' fatal error: a supervisor must see it die).
 
     The node may have ``start()`` (called before spinning) and ``stop()`` (called before it
     is destroyed, the context still up), for the threads it owns and its last messages."""
@@ -55,7 +56,7 @@ def run_node(make, name: str, args=None) -> int:
         executor.add_node(node)
         # a bounded wait: rclpy.spin waits in C until something wakes it (the sim_bridge has
         # no timer of its own), and the signal would not be seen
-        while rclpy.ok() and not stopping.is_set():
+        while rclpy.ok() and not stopping.is_set() and not getattr(node, "failure", ""):
             executor.spin_once(timeout_sec=SIGNAL_POLL_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -68,8 +69,10 @@ def run_node(make, name: str, args=None) -> int:
     finally:
         try:
             if node is not None and rclpy.ok():
-                why = f"on {signals[0]}" if signals else "on an error" if sys.exc_info()[0] \
-                    else "the context was shut down"
+                failure = getattr(node, "failure", "")
+                why = (f"on {signals[0]}" if signals else f"on its failure: {failure}"
+                       if failure else "on an error" if sys.exc_info()[0]
+                       else "the context was shut down")
                 node.get_logger().info(f"stopping {why}")
             if node is not None and hasattr(node, "stop"):
                 node.stop()
@@ -79,4 +82,8 @@ def run_node(make, name: str, args=None) -> int:
             if node is not None:
                 node.destroy_node()
             rclpy.try_shutdown()
+    failure = getattr(node, "failure", "")
+    if failure:
+        print(f"{name}: {failure}", file=sys.stderr)
+        return 1
     return 0

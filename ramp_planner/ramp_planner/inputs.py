@@ -11,6 +11,8 @@ import enum
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from ramp_msgs_py.enums import GripperState
+
 
 class StampStatus(enum.Enum):
     OK = "ok"
@@ -63,3 +65,12 @@ def check_order(stamp: float, previous: float | None) -> StampVerdict:
                             f"joint_states stamp {stamp:.3f} s is older than the one before "
                             f"it ({previous:.3f} s)")
     return StampVerdict(StampStatus.OK)
+
+
+def gripper_state(value: int) -> GripperState | None:
+    """A grippers/<limb>/state value; None for one that is none of 0 open, 1 grasping,
+    2 detached (treated as not grasping, and an error)."""
+    try:
+        return GripperState(value)
+    except ValueError:
+        return None

@@ -45,7 +45,8 @@ from visualization_msgs.msg import MarkerArray
 
 from .gait import gait_for
 from .handshake import Handshake, grip_margin
-from .inputs import StampStatus, check_order, check_stamp
+from .hold import hold_configuration, hold_point
+from .inputs import StampStatus, check_order, check_stamp, gripper_state
 from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
@@ -175,14 +176,17 @@ class Planner(Node):
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos.STREAM)
         for lb in self.limbs:
             self.create_subscription(UInt8, topics.gripper_state(lb),
-                                     lambda m, lb=lb: self._states.__setitem__(lb, m.data),
+                                     lambda m, lb=lb: self._on_gripper_state(lb, m),
                                      qos.LATCHED)
             self.create_subscription(WrenchStamped, topics.gripper_wrench(lb),
                                      lambda m, lb=lb: self._on_wrench(lb, m), qos.STREAM)
         self._joints: JointSample | None = None
-        self.dropped_joint_states = 0  # samples refused for a stamp older than the one before
+        # inputs refused: joint_states stamped before the one before, non-finite wrenches
+        self.dropped = {"joint_states": 0, "wrenches": 0}
+        self._dropped_said = dict(self.dropped)  # at the last diagnostics
+        self.input_error = ""  # an input that makes the planner hold (an unknown state)
         self._odom = None
-        self._states: dict[str, int] = {}
+        self._states: dict[str, GripperState | None] = {}  # None: an unknown value
         self._forces: dict[str, np.ndarray] = {}
         self.current = self.following = None
         self.commands: list[tuple[float, str, str]] = []
@@ -204,6 +208,7 @@ class Planner(Node):
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._measured = (None, 0.0)  # (q, the node's time of it), stored as one reference
+        self._good = (None, None)  # (q, receipt) of the last joint_states that passed the checks
         self._worker = threading.Thread(target=self._planning_loop, name="planning",
                                         daemon=True)
         self._worker.start()
@@ -275,7 +280,7 @@ class Planner(Node):
         names, pos, _, _, stamp = cv.joint_state_to_arrays(msg)
         order = check_order(stamp, self._joints.stamp if self._joints is not None else None)
         if not order.ok:  # a sample from another clock or a replay: keep the last good one
-            self.dropped_joint_states += 1
+            self.dropped["joint_states"] += 1
             self.get_logger().warning(f"dropped: {order.reason}", throttle_duration_sec=5.0)
             return
         self._joints = JointSample(names, pos, time.monotonic(), stamp, self.now())
@@ -287,6 +292,17 @@ class Planner(Node):
         force, _, _ = cv.wrench_to_arrays(msg)
         if np.all(np.isfinite(force)):
             self._forces[limb] = force
+        else:  # the last good one stands; the diagnostic counts it
+            self.dropped["wrenches"] += 1
+            self.get_logger().warning(f"dropped a non-finite wrench of gripper {limb}",
+                                      throttle_duration_sec=5.0)
+
+    def _on_gripper_state(self, limb: str, msg: UInt8) -> None:
+        state = gripper_state(msg.data)
+        self._states[limb] = state
+        if state is None and not self.input_error:
+            self.input_error = (f"gripper {limb} reports state {msg.data}, not 0 (open), "
+                                "1 (grasping) or 2 (detached)")
 
     def _measured_q(self):
         """q from the latest joint_states and odom, or None with self.problem set."""
@@ -330,11 +346,16 @@ class Planner(Node):
         now = self.now()
         if self.mode == "waiting":
             self._announce()
+        if self.input_error:
+            self._hold(self.input_error, kind="error")
+            return
         if (self._joints is not None
                 and time.monotonic() - self._joints.received > self.stale_timeout):
             self._hold(f"joint_states are older than {self.stale_timeout:g} s", kind="hold")
             return
         q = self._measured_q()
+        if q is not None:
+            self._good = (q, self._joints.received)
         if q is None:
             if self.mode == "stepping":
                 self._hold(self.problem, kind="hold")
@@ -639,15 +660,18 @@ class Planner(Node):
         self.get_logger().error(f"holding: {reason}")
 
     def _publish_hold(self) -> bool:
-        """A one-point trajectory to the measured joints (zero velocity, 0.1 s): it replaces
-        whatever the controller still had to do. False if there are no valid measurements."""
-        if self._joints is None:
+        """A one-point trajectory (zero velocity, HOLD_S) that replaces whatever the
+        controller still had to do, built from a configuration the planner trusts
+        (hold.hold_configuration), whatever the latest joint_states held. False if it has
+        none (nothing measured, nothing planned)."""
+        q_good, received = self._good
+        latest = self._joints is not None and received == self._joints.received
+        q = hold_configuration(q_good, latest, self.current, self.now())
+        if q is None:
             return False
-        names, pos = self._joints.names, self._joints.positions
-        if len(names) != len(pos) or not np.all(np.isfinite(pos)):
-            return False
-        self.pub_traj.publish(cv.joint_trajectory(names, [HOLD_S], [list(pos)],
-                                                  [[0.0] * len(names)]))
+        names, pos = hold_point(self.robot, q)
+        self.pub_traj.publish(cv.joint_trajectory(names, [HOLD_S], [pos],
+                                                  [np.zeros(len(names))]))
         return True
 
     def _event(self, kind: str, **info) -> None:
@@ -662,6 +686,14 @@ class Planner(Node):
             {"mode": self.mode, "phase": getattr(self.current, "index", -1),
              "last_plan_ms": f"{self.plan_times_ms[-1]:.1f}" if self.plan_times_ms else ""},
             self.robot.name)]
+        dropped = dict(self.dropped)
+        fresh = any(dropped[k] > n for k, n in self._dropped_said.items())  # since the last
+        self._dropped_said = dropped
+        statuses.append(cv.diagnostic_status(
+            "planner: inputs", "warn" if fresh else "ok",
+            f"dropped {dropped['joint_states']} joint_states (stamped before the one before) "
+            f"and {dropped['wrenches']} wrenches (not finite)" if any(dropped.values())
+            else "all taken", {k: str(v) for k, v in dropped.items()}, self.robot.name))
         readings = [GripperReading(lb, 0.0, self._forces.get(lb, np.zeros(3)),
                                    self._states.get(lb) == GripperState.GRASPING)
                     for lb in self.limbs]

@@ -129,6 +129,7 @@ class SimBridge(Node):
         self._publish_gripper_states()
         self._flush_events()
         self.measured_rtf = 0.0
+        self.failure = ""  # why the physics stopped: run_node then ends the node, exit code 1
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="physics", daemon=True)
         self.get_logger().info(
@@ -178,9 +179,7 @@ class SimBridge(Node):
                 if not (np.isfinite(sim.q).all() and np.isfinite(sim.v).all()
                         and np.isfinite(sim.forces).all() and np.isfinite(sim.moments).all()
                         and np.isfinite(sim.tau_full).all()):
-                    sim.emit("error", what="simulation diverged", reason="non-finite state")
-                    self._flush_events()
-                    self.get_logger().error("simulation diverged; stopping the physics")
+                    self._fail("simulation diverged", f"non-finite state at t = {sim.t:.3f} s")
                     return
                 self._publish_streams()
                 self._flush_events()
@@ -203,12 +202,19 @@ class SimBridge(Node):
                 # processes on a busy machine)
         except Exception as exc:  # report, never die silently
             if rclpy.ok(context=self.context):
-                self.get_logger().error(f"physics thread failed: {exc!r}")
-                try:
-                    self.pub_events.publish(cv.event(self.sim.t, "error", what="physics stopped",
-                                                     reason=repr(exc)))
-                except Exception:  # noqa: BLE001 - shutting down: nothing left to tell
-                    pass
+                self._fail("physics stopped", repr(exc))
+
+    def _fail(self, what: str, reason: str) -> None:
+        """The physics cannot go on: say so on every channel a supervisor watches (the log,
+        an error event, an ERROR diagnostic), then let run_node end the node with code 1."""
+        self.get_logger().error(f"{what}: {reason}; stopping")
+        self.failure = f"{what}: {reason}"  # (stop() waits for this thread's last words)
+        try:
+            self.sim.emit("error", what=what, reason=reason)
+            self._flush_events()
+            self._publish_diagnostics()
+        except Exception as exc:  # noqa: BLE001 - a channel down must not hide the failure
+            self.get_logger().error(f"could not report it: {exc!r}")
 
     def _publish_streams(self) -> None:
         """Clock, joint_states, odom and wrenches of this instant. The messages are built once
@@ -286,7 +292,8 @@ class SimBridge(Node):
                                   value="bolted" if c.bolted[i] else f"{margin:.6g}")]
             msg.status.append(st)
         timing = DiagnosticStatus(name="sim_bridge: timing", hardware_id=self.robot.name,
-                                  level=DiagnosticStatus.OK, message="running")
+                                  level=DiagnosticStatus.ERROR if self.failure
+                                  else DiagnosticStatus.OK, message=self.failure or "running")
         timing.values = [KeyValue(key="sim_time_s", value=f"{sim.t:.6f}"),
                          KeyValue(key="real_time_factor_set", value=f"{self.rtf:g}"),
                          KeyValue(key="real_time_factor_measured",

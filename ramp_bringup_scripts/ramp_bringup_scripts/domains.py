@@ -1,0 +1,83 @@
+"""The ROS 2 domain a run uses: one that no other run's nodes or topics are on.
+
+Two runs on one ROS_DOMAIN_ID corrupt each other without a word: each bag records both
+robots, /clock interleaves, one planner's error ends both runs. A run first looks at the
+domain's graph for a discovery window and refuses a busy one; ``auto`` picks a free one.
+"""
+from __future__ import annotations
+
+import os
+import random
+import time
+
+import rclpy
+
+MAX_DOMAIN_ID = 232  # the largest domain id whose DDS ports stay valid (Fast DDS, RTPS)
+DISCOVERY_S = 2.0  # how long to look: participants on this host find each other well within
+# what every ROS node has: not a sign of another run
+_EVERYWHERE = ("/rosout", "/parameter_events")
+PROBE = "ramp_domain_probe"
+
+
+class DomainBusy(RuntimeError):
+    """Another run's nodes or topics are on the domain."""
+
+
+def occupants(domain: int, seconds: float = DISCOVERY_S) -> tuple[list[str], list[str]]:
+    """(node names, topic names) on ``domain`` other than this probe's, looked at for up to
+    ``seconds`` (half a second more once it sees something: the rest comes in with it)."""
+    node = _probe(domain)
+    deadline = time.monotonic() + seconds
+    while True:
+        nodes = sorted(n for n in node.get_node_names() if n != PROBE)
+        names = sorted(t for t, _ in node.get_topic_names_and_types() if t not in _EVERYWHERE)
+        if time.monotonic() >= deadline:
+            return nodes, names
+        if nodes or names:
+            deadline = min(deadline, time.monotonic() + 0.5)
+        time.sleep(0.05)  # the graph fills in from DDS's own threads
+
+
+_PROBES: dict[int, object] = {}
+
+
+def _probe(domain: int):
+    """This process's probe node on ``domain``, made once and kept: a DDS participant made
+    right after another one of this process left is found late by the others (Fast DDS gives
+    it the same participant id), so that a second look would see an empty domain."""
+    if domain not in _PROBES:
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain)
+        _PROBES[domain] = rclpy.create_node(PROBE, context=context)
+    return _PROBES[domain]
+
+
+def check_free(domain: int, seconds: float = DISCOVERY_S) -> None:
+    """DomainBusy naming what is on ``domain`` and how to pick another."""
+    nodes, names = occupants(domain, seconds)
+    if nodes or names:
+        seen = "; ".join(part for part in (
+            f"nodes {', '.join(nodes[:6])}" if nodes else "",
+            f"topics {', '.join(names[:6])}" if names else "") if part)
+        raise DomainBusy(f"ROS_DOMAIN_ID {domain} is in use ({seen}): another run is on it, "
+                         "and two runs on one domain corrupt each other's bags and clock. "
+                         "Set ROS_DOMAIN_ID to another domain, or pass --domain auto")
+
+
+def pick_free(exclude=(), seconds: float = DISCOVERY_S, start: int | None = None) -> int:
+    """A domain id with nothing on it, not in ``exclude``: the ids from ``start`` (random
+    by default, so that two pickers rarely try the same ones first) on, wrapping."""
+    start = random.randrange(1, MAX_DOMAIN_ID + 1) if start is None else start
+    for k in range(MAX_DOMAIN_ID + 1):
+        domain = (start + k) % (MAX_DOMAIN_ID + 1)
+        if domain in exclude:
+            continue
+        nodes, names = occupants(domain, seconds)
+        if not nodes and not names:
+            return domain
+    raise DomainBusy("every ROS domain id on this host is in use")
+
+
+def current() -> int:
+    """This process's ROS_DOMAIN_ID (0 when unset, as ROS 2's)."""
+    return int(os.environ.get("ROS_DOMAIN_ID", "") or 0)
