@@ -23,6 +23,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "ramp-bag = ramp_bringup_scripts.bag_command:main",
             "ramp-paper = ramp_bringup_scripts.paper:main",
             "ramp-record = ramp_bringup_scripts.record:main",
             "ramp-replay = ramp_bringup_scripts.replay:main",

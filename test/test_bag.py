@@ -112,8 +112,9 @@ KILL_WRITER = textwrap.dedent("""
 """)
 
 
-def test_completed_chunks_survive_sigkill(tmp_path):
-    bag_dir = tmp_path / "bag"
+def killed_writers_bag(bag_dir: Path) -> int:
+    """A bag whose writer was SIGKILLed after at least 500 flushed messages; how many the last
+    metadata.yaml counts."""
     proc = subprocess.Popen([sys.executable, "-c", KILL_WRITER, str(bag_dir)])
     meta = bag_dir / "metadata.yaml"
     try:
@@ -128,6 +129,50 @@ def test_completed_chunks_survive_sigkill(tmp_path):
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
+    return flushed
+
+
+def test_bag_reindex_makes_a_killed_writers_bag_readable_by_rosbags(tmp_path):
+    bag_dir = tmp_path / "bag"
+    killed_writers_bag(bag_dir)
+    with pytest.raises(Exception):  # rosbags cannot open it as it is
+        with AnyReader([bag_dir], default_typestore=TYPESTORE) as reader:
+            list(reader.messages())
+    readable = [deserialize_message(m.data, String).data for m in read_bag(bag_dir)[1]]
+    out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "bag")), "reindex",
+                          str(bag_dir)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 3, out.stderr  # done, around the torn end (said on stderr)
+    assert "warning" in out.stderr and "Traceback" not in out.stderr
+    with AnyReader([bag_dir], default_typestore=TYPESTORE) as reader:
+        texts = [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()]
+    assert texts == readable and len(texts) >= 500
+    custom = yaml.safe_load((bag_dir / "metadata.yaml").read_text())[
+        "rosbag2_bagfile_information"]["custom_data"]
+    assert custom["reindexed_from"].endswith(".damaged")
+    assert (bag_dir / custom["reindexed_from"]).is_file()  # the original, kept
+    info = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "bag")), "info",
+                           str(bag_dir)], capture_output=True, text=True, timeout=120)
+    assert info.returncode == 0 and f"{len(texts)} messages readable" in info.stdout
+
+
+def test_a_flipped_bit_in_a_schema_is_a_warning_and_exit_3_not_a_traceback(tmp_path):
+    write_sample_bag(tmp_path / "bag")
+    mcap = next((tmp_path / "bag").glob("*.mcap"))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data.replace(b"sensor_msgs/msg/JointState", b"sensor_msgs/msg/JointStatf"))
+    out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "replay")),
+                          str(tmp_path / "bag"), "--rate", "100", "--wait", "0"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 3, out.stderr
+    assert "Traceback" not in out.stderr
+    assert "JointStatf" in out.stderr and "not replayed" in out.stderr
+    assert "replayed 1 messages" in out.stdout + out.stderr  # the robot description
+
+
+def test_completed_chunks_survive_sigkill(tmp_path):
+    bag_dir = tmp_path / "bag"
+    killed_writers_bag(bag_dir)
+    meta = bag_dir / "metadata.yaml"
     info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
     assert info["custom_data"]["complete"] == "false"
     contents, messages = read_bag(bag_dir)
@@ -303,3 +348,29 @@ def test_replay_of_a_corrupt_bag_says_so_and_plays_what_is_intact(tmp_path):
     assert out.returncode == 3, out.stderr
     assert "damaged" in out.stderr
     assert f"replayed {intact} messages" in out.stdout + out.stderr
+
+
+def test_a_full_disk_ends_the_recorder_in_one_line_leaving_a_readable_bag(small_disk,
+                                                                        ros_node):
+    node, executor = ros_node
+    flood = node.create_publisher(String, "/flood", 10)
+    bag_dir = small_disk / "bag"
+    proc = subprocess.Popen([str(ros2_run_path("ramp_bringup_scripts", "record")), "--out",
+                             str(bag_dir), "--topics", "/flood", "--compression", "none",
+                             "--chunk-size", "8192"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        while proc.poll() is None and time.monotonic() < deadline:
+            flood.publish(String(data="x" * 4000))
+            executor.spin_once(timeout_sec=0.002)
+        assert proc.poll() is not None, "the recorder never hit the end of the disk"
+        err = proc.stderr.read()
+    finally:
+        proc.kill()
+        proc.wait()
+    assert proc.returncode == 1, err[-2000:]
+    assert "Traceback" not in err
+    assert f"ramp-record: cannot write the bag {bag_dir}" in err and "Errno 28" in err
+    contents, messages = read_bag(bag_dir)
+    assert sum(1 for m in messages if m.topic == "/flood") > 10  # the flushed chunks

@@ -26,7 +26,8 @@ def runs(tmp_path_factory, dual_arm):
 
 def test_report_tables_and_figures(runs):
     root, run_dirs = runs
-    path = compare(run_dirs, root / "report")
+    path, problems = compare(run_dirs, root / "report")
+    assert problems == []
     text = path.read_text()
     rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
             for line in text.splitlines() if line.startswith("| dual_arm_")}
@@ -51,3 +52,46 @@ def test_report_tables_and_figures(runs):
 def test_report_of_a_missing_run_says_so(tmp_path):
     from ramp_bringup_scripts.report import main
     assert main([str(tmp_path / "nothing"), "--out", str(tmp_path / "r")]) == 2
+
+
+def test_an_undecodable_message_is_skipped_counted_and_exit_3(tmp_path, dual_arm):
+    """One message whose bytes are not its topic's type (a flipped bit, a foreign writer):
+    the summary and the report read around it, say so, and report exits 3, not a
+    traceback."""
+    import subprocess
+
+    from test_workspace import ros2_run_path
+    run_dir = tmp_path / "dual_arm_bl"
+    bag_dir = dual_arm_step_run(run_dir, dual_arm, "dual_arm_bl", "bl", 0.0, 4.0, 0.0)
+    # a second file would not be read: append the bad message by rewriting the bag
+    from ramp_bringup_scripts.bag import BagWriter, TopicInfo, read_bag
+    contents, messages = read_bag(bag_dir / "bag")
+    messages = list(messages)
+    (bag_dir / "bag").rename(tmp_path / "good")
+    with BagWriter(bag_dir / "bag", custom_data={"scenario": "dual_arm_bl", "robot": "dual_arm",
+                                                 "method": "bl", "alpha": "0.0"}) as w:
+        for name, t in contents.topics.items():
+            w.add_topic(TopicInfo(name, t.type), contents.schemas[t.type])
+        bad = [k for k, m in enumerate(messages) if m.topic == "/grippers/fixed/wrench"][40]
+        for k, m in enumerate(messages):
+            w.write(m.topic, m.log_time_ns, b"\x00\x01\x02" if k == bad else m.data)
+    s = summarize(bag_dir / "bag")
+    assert s["bag_errors"] == ["/grippers/fixed/wrench: 1 message(s) that do not decode as "
+                               "the topic's type, skipped"]
+    out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "report")), str(run_dir),
+                          "--out", str(tmp_path / "report")],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 3, out.stderr[-2000:]
+    assert "Traceback" not in out.stderr and "do not decode" in out.stderr
+    assert "## Damaged bags" in (tmp_path / "report" / "report.md").read_text()
+
+
+def test_a_bag_that_lost_its_end_is_incomplete_not_a_timeout(tmp_path, dual_arm):
+    """No terminal event in a bag the recorder never finalised: the outcome is unknown and
+    said so, not a timeout with zeros."""
+    run_dir = dual_arm_step_run(tmp_path / "run", dual_arm, "dual_arm_bl", "bl", 0.0, 4.0, 0.0)
+    meta = run_dir / "bag" / "metadata.yaml"
+    meta.write_text(meta.read_text().replace("complete: 'true'", "complete: 'false'"))
+    s = summarize(run_dir / "bag")
+    assert s["outcome"] == "incomplete" and s["bag_complete"] is False
+    assert s["max_grf_N"] > 0  # what was read still counts

@@ -15,11 +15,11 @@ REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("ramp_msgs_py", "ramp_planner", "ramp_sim_bridge", "ramp_bringup_scripts")
 # package -> executables `ros2 run` must find (they arrive with the issues that build them)
 EXECUTABLES = {"ramp_planner": ("describe", "planner"), "ramp_sim_bridge": ("sim_bridge",),
-               "ramp_bringup_scripts": ("record", "replay", "report", "run_scenario")}
+               "ramp_bringup_scripts": ("bag", "record", "replay", "report", "run_scenario")}
 # the command-line tools among them answer --help (nodes are run by their own tests over DDS)
 TOOLS = (("ramp_planner", "describe"), ("ramp_bringup_scripts", "record"),
          ("ramp_bringup_scripts", "replay"), ("ramp_bringup_scripts", "report"),
-         ("ramp_bringup_scripts", "run_scenario"))
+         ("ramp_bringup_scripts", "run_scenario"), ("ramp_bringup_scripts", "bag"))
 
 
 def ros2_run_path(package: str, executable: str) -> Path:

@@ -41,12 +41,12 @@ class BagWriter:
 
     def __init__(self, directory: str | os.PathLike, chunk_size: int = 1 << 20,
                  flush_period_ns: int = 1_000_000_000, compression: str = "zstd",
-                 custom_data: dict[str, str] | None = None):
+                 custom_data: dict[str, str] | None = None, file_name: str | None = None):
         self.dir = Path(directory)
         if self.dir.exists() and any(self.dir.iterdir()):
             raise FileExistsError(f"bag directory {self.dir} exists and is not empty")
         self.dir.mkdir(parents=True, exist_ok=True)
-        self.file_name = f"{self.dir.name}_0.mcap"
+        self.file_name = file_name or f"{self.dir.name}_0.mcap"  # as rosbag2 names it
         self._file = open(self.dir / self.file_name, "wb")
         kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
                  "none": CompressionType.NONE}
@@ -66,6 +66,7 @@ class BagWriter:
         self.start_ns: int | None = None
         self.end_ns: int | None = None
         self.closed = False
+        self.complete = False  # finished: summary and footer written
         # rosbag2's custom_data: our run identity and wall times, plus "complete"
         self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
         self._write_metadata()
@@ -114,9 +115,12 @@ class BagWriter:
     def close(self) -> None:
         if self.closed:
             return
-        self._writer.finish()
-        self._file.close()
-        self.closed = True
+        self.closed = True  # once: a finish that failed (a full disk) is not tried again
+        try:
+            self._writer.finish()
+        finally:
+            self._file.close()
+        self.complete = True
         self._write_metadata()
 
     def __enter__(self):
@@ -151,7 +155,7 @@ class BagWriter:
                        "starting_time": {"nanoseconds_since_epoch": start},
                        "duration": {"nanoseconds": duration},
                        "message_count": self.message_count}],
-            "custom_data": {**self.custom_data, "complete": "true" if self.closed else "false"},
+            "custom_data": {**self.custom_data, "complete": "true" if self.complete else "false"},
             "ros_distro": "jazzy",
         }}
         tmp = self.dir / (METADATA + ".tmp")
@@ -242,3 +246,37 @@ def _stream_messages(data: bytes, contents: BagContents, name: str):
     except Exception as exc:  # noqa: BLE001  the damage point: keep what came before it
         contents.errors.append(f"{name}: damaged after the last complete record "
                                f"({type(exc).__name__}: {exc})")
+
+
+REINDEXED = "reindexed_from"  # custom_data key of a reindexed bag: its damaged original
+
+
+def reindex(directory: str | os.PathLike) -> BagContents:
+    """Make a bag whose writer died (no MCAP summary or footer, a torn last chunk) one that
+    any rosbag2 reader opens, as ``ros2 bag reindex`` does for rosbag2's own: every message
+    that reads, in log-time order, in a complete file with its summary, and metadata.yaml
+    anew (custom_data kept, plus ``reindexed_from``). The damaged file stays beside it, renamed
+    ``<file>.damaged``. Returns what the reading met."""
+    directory = Path(directory)
+    path = mcap_path(directory)
+    custom = {}
+    if (directory / METADATA).is_file():
+        info = yaml.safe_load((directory / METADATA).read_text())["rosbag2_bagfile_information"]
+        custom = dict(info.get("custom_data") or {})
+    contents, messages = read_bag(directory)
+    messages = list(messages)
+    custom.pop("complete", None)  # the writer's own flag, written anew
+    custom[REINDEXED] = path.name + ".damaged"
+    staging = directory / ".reindex"
+    with BagWriter(staging, custom_data=custom, file_name=path.name) as writer:
+        for name, topic in contents.topics.items():
+            writer.add_topic(TopicInfo(name, topic.type, topic.offered_qos_profiles,
+                                       topic.type_description_hash),
+                             contents.schemas[topic.type])
+        for m in messages:
+            writer.write(m.topic, m.log_time_ns, m.data, m.publish_time_ns)
+    os.replace(path, directory / custom[REINDEXED])
+    os.replace(staging / writer.file_name, directory / writer.file_name)
+    os.replace(staging / METADATA, directory / METADATA)
+    staging.rmdir()
+    return contents

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from . import domains
 from .domains import pick_free
-from .processes import ProcessGroup
+from .processes import ProcessGroup, last_line
 from .run_scenario import executable
 from .scenarios import load_scenario, scenario_names
 
@@ -47,14 +47,6 @@ def next_to_start(queue: list[str], running: list[str]) -> int | None:
         if load_scenario(name).robot not in busy:
             return i
     return None
-
-
-def _last_line(path: Path) -> str:
-    try:
-        lines = path.read_text(errors="replace").strip().splitlines()
-    except FileNotFoundError:
-        return ""
-    return lines[-1].strip() if lines else ""
 
 
 def run_all(names: list[str], out: Path, jobs: int, log=print) -> dict[str, dict]:
@@ -97,7 +89,7 @@ def run_all(names: list[str], out: Path, jobs: int, log=print) -> dict[str, dict
             if running and time.monotonic() - last > PROGRESS_PERIOD:
                 last = time.monotonic()
                 for name in running:
-                    line = _last_line(out / "logs" / f"{name}.log")
+                    line = last_line(out / "logs" / f"{name}.log")
                     if line:
                         log(f"[{last - wall0:6.1f} s]   {line}", flush=True)
             time.sleep(0.2)
@@ -122,7 +114,7 @@ def main(args=None) -> int:
     wall0 = time.monotonic()
     try:
         summaries = run_all(names, out, opts.jobs)
-        report = compare([out / n for n in names], out / "report")
+        report, problems = compare([out / n for n in names], out / "report")
     except (ValueError, FileExistsError, FileNotFoundError, RuntimeError, KeyError) as exc:
         print(f"ramp-paper: {exc}", file=sys.stderr)
         return 2
@@ -131,7 +123,9 @@ def main(args=None) -> int:
         {"wall_time_s": wall, "jobs": opts.jobs, "runs": summaries}, indent=2) + "\n")
     print(report.read_text())
     print(f"ramp-paper: {len(names)} scenarios in {wall:.0f} s wall; report in {report}")
-    return 0
+    for line in problems:
+        print(f"ramp-paper: warning: {line}", file=sys.stderr)
+    return 3 if problems else 0
 
 
 if __name__ == "__main__":

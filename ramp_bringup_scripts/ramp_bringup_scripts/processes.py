@@ -96,3 +96,12 @@ def _signal_group(child: Child, sig: int) -> None:
         os.killpg(child.pid, sig)
     except (ProcessLookupError, PermissionError):
         pass
+
+
+def last_line(path: str | os.PathLike) -> str:
+    """The last line of a child's log ("" if none): what it said before it ended."""
+    try:
+        lines = Path(path).read_text(errors="replace").strip().splitlines()
+    except FileNotFoundError:
+        return ""
+    return lines[-1].strip() if lines else ""

@@ -12,7 +12,6 @@ still read (see bag.py).
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import time
 from functools import partial
@@ -28,15 +27,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from .bag import BagWriter, TopicInfo
+from .messages import message_class
 
 # Topics every ROS node carries, recorded only when asked for by name.
 _NOISE = ("/rosout", "/parameter_events")
-
-
-def message_class(type_name: str):
-    """The Python class of ``pkg/msg/Type``."""
-    pkg, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
 class Recorder(Node):
@@ -46,6 +40,7 @@ class Recorder(Node):
                  discovery_period: float = 0.1, expected: dict | None = None):
         super().__init__("ramp_recorder")
         self.writer = writer
+        self.failure = ""  # why it stopped writing (a full disk): run_node exits 1
         self.wanted = {self.resolve_topic_name(t) for t in topics} if topics else None
         self._recording: dict[str, object] = {}
         self._types: dict[str, str] = {}
@@ -88,22 +83,41 @@ class Recorder(Node):
         self.get_logger().info(f"recording {name} [{type_name}]")
 
     def _on_message(self, topic: str, data: bytes) -> None:
-        if topic not in self.writer.topics:  # its channel, with the publishers' offered QoS
-            publishers = self.get_publishers_info_by_topic(topic)
-            self.writer.add_topic(TopicInfo(
-                topic, self._types[topic], [qos_to_dict(p.qos_profile) for p in publishers],
-                str(publishers[0].topic_type_hash) if publishers else ""),
-                message_definition(self._types[topic]))
-        self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+        if self.failure:
+            return
+        try:
+            if topic not in self.writer.topics:  # its channel, with the offered QoS
+                publishers = self.get_publishers_info_by_topic(topic)
+                self.writer.add_topic(TopicInfo(
+                    topic, self._types[topic], [qos_to_dict(p.qos_profile) for p in publishers],
+                    str(publishers[0].topic_type_hash) if publishers else ""),
+                    message_definition(self._types[topic]))
+            self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+        except OSError as exc:
+            self._failed(exc)
 
     def _flush(self) -> None:
-        if not self.writer.closed:
-            self.writer.flush()
+        if not self.writer.closed and not self.failure:
+            try:
+                self.writer.flush()
+            except OSError as exc:
+                self._failed(exc)
+
+    def _failed(self, exc: OSError) -> None:
+        """The disk is full (or gone): stop writing; run_node ends the node with code 1. The
+        chunks already flushed stay readable (``bag reindex`` makes the rest a whole bag)."""
+        self.failure = f"cannot write the bag {self.writer.dir}: {exc}"  # the path, the errno
+        self.get_logger().error(self.failure)
 
     def stop(self) -> None:
         """Finalise the bag (run_node calls it on SIGINT or SIGTERM, the context still up)."""
         self.writer.custom_data["wall_end_ns"] = str(time.time_ns())
-        self.writer.close()
+        try:
+            self.writer.close()
+        except OSError as exc:  # what is on the disk stays; say why the end is missing
+            if not self.failure:
+                self._failed(exc)
+            return
         self.get_logger().info(f"bag {self.writer.dir}: {self.writer.message_count} messages")
 
     @property
@@ -148,7 +162,10 @@ def main(args=None) -> int:
     finally:
         if not writer.closed:  # the node was never built, or its stop() failed
             writer.custom_data["wall_end_ns"] = str(time.time_ns())
-            writer.close()
+            try:
+                writer.close()
+            except OSError:  # said by the node; what is on the disk stays
+                pass
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from .bag import read_bag
-from .record import message_class
+from .messages import Decoder, message_class
 
 
 class Replayer(Node):
@@ -39,12 +39,15 @@ class Replayer(Node):
         contents, messages = read_bag(bag_dir)
         self.errors = contents.errors
         wanted = {self.resolve_topic_name(t) for t in topics} if topics else None
-        self.messages = [m for m in messages
-                         if m.topic != CLOCK and (wanted is None or m.topic in wanted)]
-        self.publishers_ = {}
+        self.publishers_, classes = {}, {}
         events = "/" + EVENTS  # under any namespace
         for name, info in contents.topics.items():
             if name == CLOCK or (wanted is not None and name not in wanted):
+                continue
+            try:
+                classes[name] = message_class(info.type)
+            except ValueError as exc:  # a damaged schema: the topic cannot be replayed
+                self.errors.append(f"{name}: {exc}, not replayed")
                 continue
             profile = qos_from_dict(info.offered_qos_profiles[0] if info.offered_qos_profiles
                                     else {})  # a new profile each: it is changed below
@@ -53,8 +56,12 @@ class Replayer(Node):
             # a deep history: a reliable subscriber that matches a moment after the replay
             # has started still gets every message (DDS resends what the history holds)
             profile.depth = max(profile.depth, 1000)
-            self.publishers_[name] = self.create_publisher(message_class(info.type), name,
-                                                           profile)
+            self.publishers_[name] = self.create_publisher(classes[name], name, profile)
+        # only what decodes: a subscriber would choke on the rest
+        decode = Decoder()
+        self.messages = [m for m in messages if m.topic in classes
+                         and decode(m.topic, m.data, classes[m.topic]) is not None]
+        self.errors += decode.errors()
         self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM)
         self.published = 0
 

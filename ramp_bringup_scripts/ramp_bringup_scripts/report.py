@@ -276,8 +276,9 @@ def relative_bars(summaries: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def compare(run_dirs: list[Path], out: Path) -> Path:
-    """report.md and the cross-run figures for the given run folders."""
+def compare(run_dirs: list[Path], out: Path) -> tuple[Path, list[str]]:
+    """report.md and the cross-run figures for the given run folders: its path, and the
+    problems of their bags (``damage``)."""
     out.mkdir(parents=True, exist_ok=True)
     summaries, runs = [], {}
     for d in run_dirs:
@@ -301,9 +302,25 @@ def compare(run_dirs: list[Path], out: Path) -> Path:
         relative_bars(dual, out / "dual_arm_relative.png")
     for s in summaries:
         lines.append(f"- {s['scenario']}: {Path(run_dirs[summaries.index(s)]) / 'report'}")
+    damaged = damage(summaries)
+    if damaged:
+        lines += ["", "## Damaged bags", "",
+                  "Their figures cover what could be read; an outcome `incomplete` means the "
+                  "bag ends before the run did.", ""] + [f"- {line}" for line in damaged]
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
-    return path
+    return path, damaged
+
+
+def damage(summaries: list[dict]) -> list[str]:
+    """One line per problem of the runs' bags (read around, or not finalised)."""
+    out = []
+    for s in summaries:
+        if not s.get("bag_complete", True):
+            out.append(f"{s['scenario']}: the recorder did not finalise the bag (killed, or out "
+                       "of disk)")
+        out += [f"{s['scenario']}: {e}" for e in s.get("bag_errors", [])]
+    return out
 
 
 def main(args=None) -> int:
@@ -313,12 +330,14 @@ def main(args=None) -> int:
     argv = sys.argv[1:] if args is None else args
     opts, _ = parser.parse_known_args(argv)  # ros2 run may append ROS arguments
     try:
-        path = compare([Path(r) for r in opts.runs], Path(opts.out))
+        path, problems = compare([Path(r) for r in opts.runs], Path(opts.out))
     except (FileNotFoundError, ValueError, KeyError) as exc:
         print(f"ramp-report: {exc}", file=sys.stderr)
         return 2
     print(path.read_text())
-    return 0
+    for line in problems:  # the figures stand, read around the damage; the caller must know
+        print(f"ramp-report: warning: {line}", file=sys.stderr)
+    return 3 if problems else 0
 
 
 if __name__ == "__main__":

@@ -30,7 +30,8 @@ from std_msgs.msg import String
 
 from . import domains
 from .bag import METADATA
-from .processes import ProcessGroup
+from .bag import reindex
+from .processes import ProcessGroup, last_line
 from .scenarios import Scenario, load_scenario
 
 # The planner's parameters a scenario may set (others in its planner section are refused).
@@ -201,15 +202,24 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
             runner.spin_until(lambda: runner.sim_time >= settle, 10, procs)
             log(f"  {scenario.name}: ended ({end}) at sim {runner.sim_time:.2f} s; stopping")
             procs.stop(["planner", "sim_bridge"])
-            codes = procs.stop(["record"])
-            if codes["record"] != 0:
-                raise RuntimeError(f"the recorder ended with code {codes['record']}")
+            recorder = procs.stop(["record"])["record"]
     finally:
         runner.destroy_node()
         rclpy.try_shutdown()
+    failure = None
+    if recorder != 0:  # its bag may lack its end and its index: keep what it holds
+        failure = (f"the recorder ended with code {recorder}: "
+                   f"{last_line(out / 'logs' / 'record.log') or 'it said nothing'}")
+        log(f"  {scenario.name}: {failure}; reindexing the bag")
+        try:
+            reindex(out / "bag")
+        except OSError as exc:  # a full disk: the summary reads the bag as it is
+            log(f"  {scenario.name}: cannot reindex the bag: {exc}")
     summary = summarize(out / "bag")
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     run_report(out)
+    if failure:
+        raise RuntimeError(f"{failure} (summary.json covers what the reindexed bag holds)")
     return summary
 
 
@@ -237,7 +247,7 @@ def main(args=None) -> int:
         domain = (domains.pick_free() if opts.domain == "auto"
                   else None if opts.domain is None else _domain_id(opts.domain))
         summary = run(scenario, Path(opts.out), opts.real_time_factor, domain=domain)
-    except (ValueError, FileExistsError, FileNotFoundError, RuntimeError) as exc:
+    except (ValueError, OSError, RuntimeError) as exc:  # OSError: the path and the errno
         print(f"ramp-run-scenario: {exc}", file=sys.stderr)
         return 2
     print(json.dumps(summary, indent=2))

@@ -14,7 +14,6 @@ import numpy as np
 import yaml
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.serialization import deserialize_message
 from ramp_msgs_py import events, topics
 from ramp_msgs_py.enums import GripperState
 from ramp_msgs_py.naming import LIMBS, robot_joint_names
@@ -22,7 +21,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt8
 
-from .bag import METADATA, read_bag
+from .bag import METADATA, REINDEXED, read_bag
+from .messages import Decoder
 
 
 @dataclass
@@ -53,7 +53,8 @@ class RunData:
     clock: np.ndarray  # /clock values [s]
     log_span: tuple[float, float]
     events: list[dict] = field(default_factory=list)
-    bag_errors: list[str] = field(default_factory=list)
+    bag_errors: list[str] = field(default_factory=list)  # read around: damage, undecodable
+    bag_complete: bool = True  # the recorder finalised the bag (not killed, not disk-full)
 
     def grasping_at(self, limb: str, t: float) -> bool:
         s = self.state[limb].at(t)
@@ -90,6 +91,7 @@ def load_run(bag_dir: str | Path) -> RunData:
     joint_names = robot_joint_names(robot)
     column = {n: i for i, n in enumerate(joint_names)}
     evts, first, last = [], None, None
+    decode = Decoder()
     for m in stream:
         t = m.log_time_ns * 1e-9
         first = t if first is None else min(first, t)
@@ -98,7 +100,9 @@ def load_run(bag_dir: str | Path) -> RunData:
         if kind is None:
             continue
         what, limb, cls = kind
-        msg = deserialize_message(m.data, cls)
+        msg = decode(m.topic, m.data, cls)
+        if msg is None:
+            continue
         if what == "wrench":
             f, q = msg.wrench.force, msg.wrench.torque
             per_limb["force"][limb].append((t, [f.x, f.y, f.z]))
@@ -130,4 +134,6 @@ def load_run(bag_dir: str | Path) -> RunData:
         base_position=_series(raw["pos"], 3), base_orientation=_series(raw["quat"], 4),
         joints=_series(raw["joints"], len(joint_names)), joint_names=joint_names,
         clock=np.array(raw["clock"]), log_span=(first or 0.0, last or 0.0),
-        events=evts, bag_errors=contents.errors)
+        events=evts, bag_errors=contents.errors + decode.errors(),
+        # other recorders do not say; a reindexed bag was not finalised by its writer
+        bag_complete=identity.get("complete") != "false" and REINDEXED not in identity)

@@ -14,6 +14,9 @@ WALK_DIRECTION = np.array([1.0, 0.0, 0.0])
 # s of a run after its end (its first terminal event) that its reaction figures include (and
 # that run_scenario records before it stops the nodes): the motion's last reactions
 SETTLE_S = 0.5
+# the outcome of a run whose bag ends before any terminal event and is damaged or was not
+# finalised: its end is not in the bag
+INCOMPLETE = "incomplete"
 
 
 def grasp_samples(run: RunData, normal: np.ndarray, since: float = -np.inf,
@@ -81,8 +84,11 @@ def summarize(bag_dir: str | Path) -> dict:
     distance = float((positions[-1] - positions[0]) @ WALK_DIRECTION) if len(positions) else 0.0
     attitude = attitude_change_deg(run.base_orientation.values)
     sim_time = float(np.ptp(run.clock)) if run.clock.size else run.log_span[1] - run.log_span[0]
+    # no terminal event: the run timed out, unless the bag lost its end (a recorder killed or
+    # out of disk, a damaged file): then nobody can tell, and a timeout with zeros would lie
+    damaged = bool(run.bag_errors) or not run.bag_complete
     outcome = next((events.OUTCOMES[e["kind"]] for e in run.events
-                    if e["kind"] in events.OUTCOMES), "timeout")
+                    if e["kind"] in events.OUTCOMES), INCOMPLETE if damaged else "timeout")
     solves = [float(e["lrst_solve_ms"]) for e in run.events
               if e["kind"] == "phase_start" and e.get("lrst_solve_ms") is not None]
     wall = ident.get("wall_start_ns"), ident.get("wall_end_ns")
@@ -108,4 +114,5 @@ def summarize(bag_dir: str | Path) -> dict:
         "lrst_solve_ms": ({"median": float(np.median(solves)), "max": max(solves)}
                           if solves else None),
         "bag_errors": run.bag_errors,
+        "bag_complete": run.bag_complete,
     }
