@@ -1,6 +1,8 @@
 """Runs keep to a ROS domain of their own: a busy domain is refused, `auto` finds a free one."""
+import json
 import os
 import subprocess
+import time
 
 import pytest
 import rclpy
@@ -37,12 +39,28 @@ def test_auto_passes_over_a_busy_domain(occupied):
     assert domains.occupants(free) == ([], [])
 
 
-def test_run_scenario_on_a_busy_domain_refuses_to_start(occupied, tmp_path):
-    out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
-                          "--scenario", "dual_arm_bl", "--out", str(tmp_path / "run")],
-                         capture_output=True, text=True, timeout=120,
-                         env=dict(os.environ, ROS_DOMAIN_ID=str(occupied)))
-    assert out.returncode == 2, out.stdout + out.stderr
-    assert f"ROS_DOMAIN_ID {occupied} is in use" in out.stderr
-    assert "--domain auto" in out.stderr
-    assert not (tmp_path / "run").exists()  # nothing was started
+def test_a_second_run_on_the_domain_of_a_running_one_is_refused(tmp_path):
+    """Two scenarios on one ROS_DOMAIN_ID: the second refuses to start, naming the domain and
+    the way out; the first runs on undisturbed to its end."""
+    domain = domains.pick_free()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    run_scenario = str(ros2_run_path("ramp_bringup_scripts", "run_scenario"))
+    first = subprocess.Popen([run_scenario, "--scenario", "dual_arm_bl", "--out",
+                              str(tmp_path / "first")], env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + 120  # until the first run's nodes are up
+        while "sim_bridge" not in domains.occupants(domain, seconds=0.5)[0]:
+            assert first.poll() is None and time.monotonic() < deadline, first.stdout.read()
+        second = subprocess.run([run_scenario, "--scenario", "dual_arm_pmd", "--out",
+                                 str(tmp_path / "second")], capture_output=True, text=True,
+                                timeout=120, env=env)
+        out, _ = first.communicate(timeout=600)
+    finally:
+        first.kill()
+    assert second.returncode == 2, second.stdout + second.stderr
+    assert f"ROS_DOMAIN_ID {domain} is in use" in second.stderr
+    assert "--domain auto" in second.stderr
+    assert not (tmp_path / "second").exists()  # nothing was started
+    assert first.returncode == 0, out[-3000:]
+    assert json.loads((tmp_path / "first" / "summary.json").read_text())["outcome"] == "success"

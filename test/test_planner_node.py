@@ -108,7 +108,8 @@ def test_planner_and_sim_bridge_complete_a_crawl_cycle(probe, tmp_path, hubrobo)
         # like hardware (real time): flat out, the sim's streams outrun a Python planner
         procs.start("sim_bridge", run(SIM, "robot:=hubrobo", "real_time_factor:=1.0"))
         procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=ramp", "alpha:=0.5",
-                                   "goal_distance:=0.08", "use_sim_time:=true"))
+                                   "goal_distance:=0.08", "use_sim_time:=true",
+                                   "wait_for_subscribers:=2"))  # the simulator and the probe
         probe.wait_for(lambda: any(e["kind"] in TERMINAL for e in probe.events),
                        "the end of the cycle", procs=procs)
     kinds = [e["kind"] for e in probe.events]
@@ -243,7 +244,8 @@ def test_a_flagged_plan_stops_stepping_with_its_event(probe, tmp_path):
     with ProcessGroup(tmp_path / "logs") as procs:
         procs.start("sim_bridge", run(SIM, "robot:=hubrobo", "real_time_factor:=1.0"))
         procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=ramp", "alpha:=1.0",
-                                   "use_sim_time:=true"))
+                                   "use_sim_time:=true",
+                                   "wait_for_subscribers:=2"))  # the simulator and the probe
         probe.wait_for(lambda: any(e["kind"] in TERMINAL for e in probe.events),
                        "the planner's verdict", procs=procs)
         probe.wait_for(lambda: probe.diag.get("planner") is not None
@@ -466,7 +468,8 @@ def test_a_planner_stopped_mid_gait_stops_the_robot(probe, tmp_path):
     with ProcessGroup(tmp_path / "logs") as procs:
         procs.start("sim_bridge", run(SIM, "robot:=hubrobo", "real_time_factor:=1.0"))
         procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=ramp", "alpha:=0.5",
-                                   "use_sim_time:=true", "wait_for_subscribers:=1"))
+                                   "use_sim_time:=true",
+                                   "wait_for_subscribers:=2"))  # the simulator and the probe
         probe.wait_for(lambda: any(e["kind"] == "released" for e in probe.events),
                        "the first leg phase under way", timeout=120, procs=procs)
         before = len(probe.trajectories)
@@ -543,13 +546,18 @@ def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo,
     """The gripper handshake, with a fake robot whose lh gripper is slow to open (after
     0.35 s, 0.1 s being planned) or never opens (it grasps at once): the planner holds the
     leg (pause events) until the gripper reports open, then goes on; one that never opens
-    makes it hold with an error once gripper_timeout has passed."""
+    makes it hold with an error once gripper_timeout has passed. Until the gripper reports
+    open, no trajectory the controller gets moves the leg: its motion waits at the gate."""
     from std_msgs.msg import Bool
     q = [float(hubrobo.stance_q()[i]) for lb in hubrobo.limbs.values() for i in lb.q_idx]
     commands = []  # (wall time, grasp?) of the lh commands
     probe.node.create_subscription(Bool, topics.gripper_command("lh"),
                                    lambda m: commands.append((time.monotonic(), m.data)),
                                    qos.COMMAND)
+    received = []  # (wall time, trajectory)
+    probe.node.create_subscription(JointTrajectory, topics.JOINT_TRAJECTORY,
+                                   lambda m: received.append((time.monotonic(), m)), qos.COMMAND)
+    opened = [math.inf]  # wall time the fake gripper reported open
     with ProcessGroup(tmp_path / "logs") as procs:
         procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=bl",
                                    "wait_for_subscribers:=1", "gripper_timeout:=1.0"))
@@ -568,13 +576,23 @@ def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo,
             if want != state[0]:
                 state[0] = want
                 publish.states["lh"].publish(UInt8(data=want))
+                if want == 0:
+                    opened[0] = min(opened[0], time.monotonic())
             # phase 2 is planned once phase 0 (lh's leg phase) has ended
             return any(e["kind"] == "error" or (e["kind"] == "phase_start" and e["phase"] == 2)
                        for e in probe.events)
         probe.wait_for(step, "the handshake's outcome", timeout=120, procs=procs)
     kinds = [e["kind"] for e in probe.events]
-    pauses = [e for e in probe.events if e["kind"] == "pause"]
+    pauses = [e for e in probe.events if e["kind"] == "pause" and not e.get("at_gate")]
     assert commands and pauses and all(p["limb"] == "lh" for p in pauses)
+    lh = [k for k, n in enumerate(hubrobo.joint_names) if n.startswith("lh_")]
+    before = [m for t, m in received if t < opened[0]]
+    assert before  # the leg phase's trajectories, sent while the gripper held
+    for msg in before:
+        order = [list(msg.joint_names).index(hubrobo.joint_names[k]) for k in lh]
+        moved = np.abs(np.array([p.positions for p in msg.points])[:, order]
+                       - np.array(q)[lh]).max()
+        assert moved < 1e-9, f"a trajectory moved lh by {moved} before its gripper opened"
     if opens_after is None:
         error = next(e for e in probe.events if e["kind"] == "error")
         assert "gripper lh did not open" in error["reason"]

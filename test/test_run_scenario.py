@@ -3,6 +3,7 @@ figure of its summary.json recomputed here from the bag with an independent read
 import json
 import math
 import subprocess
+import sys
 
 import numpy as np
 import pinocchio as pin
@@ -11,6 +12,8 @@ import yaml
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from test_workspace import ros2_run_path
+
+from ramp_bringup_scripts.processes import ProcessGroup
 
 TERMINAL = {"goal_reached": "success", "detached": "detached", "singularity": "singular",
             "joint_limit": "joint_limit", "timeout": "timeout", "error": "error", "hold": "error"}
@@ -176,7 +179,6 @@ def test_a_planner_can_be_fed_a_replayed_run(run_dir, tmp_path):
     from std_msgs.msg import String
     from trajectory_msgs.msg import JointTrajectory
 
-    from ramp_bringup_scripts.processes import ProcessGroup
     from ramp_msgs_py import qos
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -234,3 +236,25 @@ def test_a_read_only_out_ends_run_scenario_in_one_line_naming_path_and_errno(tmp
     assert res.returncode == 2 and "Traceback" not in res.stderr
     (line,) = res.stderr.strip().splitlines()
     assert str(ro / "run") in line and "Errno 30" in line
+
+
+def test_hubrobo_pmd_reaches_its_goal_under_cpu_load_on_every_core(tmp_path):
+    """Busy processes on every core beside the run: commands and reports come late, and the
+    robot waits at the gates (pause events) instead of a limb moving on a gripper that has
+    not done it, which detached a leg or made the planner hold. The walk still reaches its
+    goal."""
+    import os
+    with ProcessGroup(tmp_path / "busy") as busy:
+        for k in range(os.cpu_count() or 2):
+            busy.start(f"busy{k}", [sys.executable, "-c", "while True: pass"])
+        res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
+                              "--scenario", "hubrobo_pmd", "--out", str(tmp_path / "run"),
+                              "--domain", "auto"],
+                             capture_output=True, text=True, timeout=900)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    events = [json.loads(m.data) for t, _, m in read(tmp_path / "run" / "bag")
+              if t == "/ramp/events"]
+    kinds = [e["kind"] for e in events]
+    assert summary["outcome"] == "success", [e for e in events if e["kind"] != "phase_start"]
+    assert not {"detached", "hold", "error"} & set(kinds)

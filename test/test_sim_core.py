@@ -407,3 +407,31 @@ def test_sampling_a_block_equals_sampling_step_by_step():
     np.testing.assert_allclose(block.sample_many(times), expected, rtol=1e-12, atol=1e-12)
     assert not block.active and not one.active
     np.testing.assert_array_equal(block.q_des, one.q_des)
+
+
+@pytest.mark.parametrize("from_desired", [True, False])
+def test_a_replacing_trajectory_starts_from_the_setpoint_or_the_measured_state(hubrobo,
+                                                                               from_desired):
+    """As joint_trajectory_controller's interpolate_from_desired_state: the same motion sent
+    again mid-way goes on from the setpoint, seamlessly; from the measured state (the option
+    off) it starts from where the joints lag behind."""
+    sim = Simulator(hubrobo, SimParams(interpolate_from_desired_state=from_desired))
+    sim.command_gripper("lf", False)
+    q0 = sim.joint_positions()
+    goal = q0.copy()
+    goal[:2] += [0.3, 0.3]
+    times = np.linspace(0.1, 2.0, 20)
+    path = [q0 + (goal - q0) * (3 * s ** 2 - 2 * s ** 3) for s in times / 2.0]
+    speed = [(goal - q0) * (6 * s - 6 * s ** 2) / 2.0 for s in times / 2.0]
+    assert sim.set_trajectory(hubrobo.joint_names, times, path, speed)
+    sim.step(700)
+    sim.follower.sample(sim.t)
+    setpoint, measured = sim.follower.q_des.copy(), sim.joint_positions()
+    assert np.abs(setpoint - measured)[:3].max() > 1e-5  # the PD loop lags
+    rest = times > sim.t + 0.01
+    assert sim.set_trajectory(hubrobo.joint_names, times[rest], np.array(path)[rest],
+                              np.array(speed)[rest], start=1e-9)
+    sim.follower.sample(sim.t)  # where the new one starts
+    # (lf's joints: the first three in both the model's order and joint_positions')
+    np.testing.assert_allclose(sim.follower.q_des[:3],
+                               (setpoint if from_desired else measured)[:3], rtol=0, atol=1e-12)

@@ -16,7 +16,7 @@ MAX_DOMAIN_ID = 232  # the largest domain id whose DDS ports stay valid (Fast DD
 DISCOVERY_S = 2.0  # how long to look: participants on this host find each other well within
 # what every ROS node has: not a sign of another run
 _EVERYWHERE = ("/rosout", "/parameter_events")
-PROBE = "ramp_domain_probe"
+PROBE = "ramp_domain_probe"  # our probes' names begin so (anybody's: not a sign of a run)
 
 
 class DomainBusy(RuntimeError):
@@ -24,12 +24,12 @@ class DomainBusy(RuntimeError):
 
 
 def occupants(domain: int, seconds: float = DISCOVERY_S) -> tuple[list[str], list[str]]:
-    """(node names, topic names) on ``domain`` other than this probe's, looked at for up to
+    """(node names, topic names) on ``domain`` other than probes', looked at for up to
     ``seconds`` (half a second more once it sees something: the rest comes in with it)."""
     node = _probe(domain)
     deadline = time.monotonic() + seconds
     while True:
-        nodes = sorted(n for n in node.get_node_names() if n != PROBE)
+        nodes = sorted(n for n in node.get_node_names() if not n.startswith(PROBE))
         names = sorted(t for t, _ in node.get_topic_names_and_types() if t not in _EVERYWHERE)
         if time.monotonic() >= deadline:
             return nodes, names
@@ -48,7 +48,8 @@ def _probe(domain: int):
     if domain not in _PROBES:
         context = rclpy.Context()
         rclpy.init(context=context, domain_id=domain)
-        _PROBES[domain] = rclpy.create_node(PROBE, context=context)
+        _PROBES[domain] = rclpy.create_node(f"{PROBE}_{domain}", context=context,
+                                            enable_rosout=False)
     return _PROBES[domain]
 
 

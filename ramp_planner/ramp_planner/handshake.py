@@ -12,7 +12,7 @@ node (planner_node.py applies the verdicts).
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 MIN_MARGIN = 0.04  # s before a limb's motion at which its gripper must have done it (at least)
@@ -34,6 +34,14 @@ class Overdue:
     limb: str
     verb: str  # "grasp" | "open"
     waiting_s: float  # since the command was due
+
+
+@dataclass(frozen=True)
+class Gate:
+    """Where the motion waits for a gripper: a grip_time after its command, the limb still."""
+
+    t: float
+    limb: str
 
 
 @dataclass
@@ -60,6 +68,15 @@ class Handshake:
     @property
     def awaited(self) -> tuple[str, ...]:
         return tuple(self._awaited)
+
+    def gate(self, queued: Iterable[tuple[float, str]]) -> Gate | None:
+        """The earliest gate not yet passed: a grip_time after each command still ``queued``
+        ((time, limb)) or sent and not yet confirmed. A controller is given motion up to it
+        only, and holds there, at rest, until the gripper reports: so a late planner costs
+        time, and no limb moves on a gripper that has not done what it was told."""
+        gates = [Gate(t + self.grip_time, limb) for t, limb in queued]
+        gates += [Gate(a.due + self.grip_time, limb) for limb, a in self._awaited.items()]
+        return min(gates, key=lambda g: g.t, default=None)
 
     def check(self, now: float, reported: Mapping[str, bool | None], timeout: float
               ) -> tuple[Overdue | None, list[Overdue]]:

@@ -59,6 +59,7 @@ from .worker import RemoteSchedule
 SLOWDOWN_BLEND = 0.2  # s of plan time over which a slowdown eases in (schedule.slowed_time)
 LEAD = 0.1  # s of the node's clock between publishing a phase and its earliest start
 HOLD_S = 0.1  # s in which a hold brings the joints to where they were measured
+GATE_EPS = 1e-6  # s: a cut this much before a gate falls inside the standstill before it
 # swing paths blue and the base path pink, as in the paper's figures; reactions red
 BLUE, PINK, RED = (0.1, 0.3, 1.0, 1.0), (1.0, 0.4, 0.7, 1.0), (1.0, 0.1, 0.1, 1.0)
 
@@ -190,6 +191,7 @@ class Planner(Node):
         self._forces: dict[str, np.ndarray] = {}
         self.current = self.following = None
         self.commands: list[tuple[float, str, str]] = []
+        self._published_gate = None  # where the motion last sent to the controller ends
         self.mode = "waiting"  # waiting | stepping | holding | done
         self.problem = ""  # the loop's: what it waits for, or why it holds
         self.planning_status = ""  # the planning thread's: what it waits for
@@ -366,6 +368,7 @@ class Planner(Node):
         self._send_commands(now)
         if self._await_grippers(now) or self._watch_reactions(now):
             return
+        self._release_gate(now)
         self._measured = (q, now)
         if self.current is None or (self.following is None and not self.schedule.done):
             self._wake.set()  # the planning thread has work
@@ -519,13 +522,20 @@ class Planner(Node):
         """The rest of the running phase and the next one, timed from now: the joint
         trajectory, the base trajectory and their paths as markers."""
         now = self.now()
+        # motion only up to the next gate: the controller holds there until its gripper
+        # reports (_release_gate sends the rest)
+        gate = self._gate()
+        self._published_gate = gate
         # stamped with its absolute start, not 0 ("on receipt"): a controller that gets it
         # late drops what is already past and stays in step with the gripper commands
-        times, pos, vel = stitch(self.current, self.following, now)
+        until = None if gate is None else gate.t
+        times, pos, vel = stitch(self.current, self.following, now, until)
+        if not len(times):  # it waits at the gate already, where the last one ended
+            return
         self.pub_traj.publish(cv.joint_trajectory(self.current.plan.joint_names, times, pos,
                                                   vel, start=now))
         t_base, p_base, quat, lin, ang = stitch_base(self.robot, self.current, self.following,
-                                                     now)
+                                                     now, until)
         self.pub_base.publish(cv.base_trajectory(t_base, p_base, quat, lin, ang, start=now))
         markers = MarkerArray()
         markers.markers.append(cv.line_marker("base_path", 0, p_base, PINK, now))
@@ -565,7 +575,9 @@ class Planner(Node):
         if not overdue:
             return False
         first = overdue[0]
-        held = self._pause(now, self.grip_time)  # one pause holds every limb
+        gate = self._gate()  # the robot goes no further: a late tick finds it waiting there
+        at = now if gate is None else min(now, gate.t - GATE_EPS)
+        held = self._pause(at, self.grip_time)  # one pause holds every limb
         if held is None:  # the limb is moving already: stop everything, say why
             self._hold(f"gripper {first.limb} did not {first.verb} before its limb moved",
                        kind="error")
@@ -579,18 +591,45 @@ class Planner(Node):
                 f"{self.grip_time:g} s more ({first.waiting_s:.2f} s so far)")
         return False
 
-    def _pause(self, now: float, delay: float) -> bool | None:
-        """Hold the rest of the running phase (and the next one) where it is for delay s.
-        False if nothing is left to hold back (the gait's last grasp, its phase over); None
-        if the robot is not standing still at ``now`` (a pause would stop it mid-motion)."""
+    def _gate(self):
+        """The next gate not yet passed (handshake.Handshake.gate), or None."""
+        if self.handshake is None:
+            return None
+        return self.handshake.gate((tc, limb) for tc, limb, _ in self.commands)
+
+    def _release_gate(self, now: float) -> None:
+        """When the gate the controller's motion ends at has passed (its gripper reported),
+        send the motion on to the next one. If the robot already waits at it (the report, or
+        the planner, came late), the rest of the plan starts a margin from now instead of in
+        the past: a ``pause`` event, the lateness its cost."""
+        gate, old = self._gate(), self._published_gate
+        if self.current is None or gate == old:
+            return
+        if old is not None and (gate is None or gate.t > old.t):
+            late = now + self.handshake.margin - old.t  # the controller needs it a margin ahead
+            if late > 0 and self._pause(old.t - GATE_EPS, late):
+                if now > old.t:  # it stood at the gate: say so (a shorter shift is unseen)
+                    self._event("pause", limb=old.limb, delay_s=round(late, 6),
+                                waiting_s=round(now - old.t, 6), at_gate=True)
+                    self.get_logger().warning(
+                        f"pause: the robot waited {now - old.t:.3f} s at gripper {old.limb}'s "
+                        "gate (a late command or report); the rest of the plan starts later")
+                return  # _pause published
+        self._publish()
+
+    def _pause(self, at: float, delay: float) -> bool | None:
+        """Hold the rest of the running phase (and the next one) after time ``at`` (now, or
+        the gate the robot waits at) for delay s. False if nothing is left to hold back (the
+        gait's last grasp, its phase over); None if the robot is not standing still at ``at``
+        (a pause would stop it mid-motion)."""
         cur = self.current
-        if cur is None or (self.following is None and cur.t1 <= now + 1e-3):
+        if cur is None or (self.following is None and cur.t1 <= at + 1e-3):
             return False
-        if now < cur.t0:  # placed, not yet started: all of it later
+        if at <= cur.t0 + GATE_EPS:  # placed, not yet started: all of it later
             self.current = cur.shifted(cur.t0 + delay)
         else:
             offset = cur.plan.t[0] - cur.t0  # absolute time -> the plan's time
-            cut = now + offset
+            cut = at + offset
             k = int(np.searchsorted(cur.plan.t, cut, side="right"))
             near = cur.plan.v[max(k - 1, 0):k + 1]
             if k < len(cur.plan.t) and np.abs(near).max(initial=0.0) > 1e-9:
@@ -598,7 +637,7 @@ class Planner(Node):
             self.current = dataclasses.replace(cur, plan=pause_rest(cur.plan, cut, delay))
         if self.following is not None:
             self.following = self.following.shifted(self.following.t0 + delay)
-        self.commands = [(tc + delay if tc > now else tc, limb, what)
+        self.commands = [(tc + delay if tc > at else tc, limb, what)
                          for tc, limb, what in self.commands]
         self._publish()
         return True
@@ -615,8 +654,9 @@ class Planner(Node):
         if verdict is Verdict.DETACHED:
             self._hold("a support gripper detached", kind="hold")
             return True
+        gate = self._published_gate
         if (verdict is Verdict.CAUTION and not self.slowed and self.current is not None
-                and now < self.current.t1):
+                and now < self.current.t1 and (gate is None or now < gate.t)):
             self.slowed = True
             self._stretch(now)
         return False

@@ -201,12 +201,19 @@ def _remaining(current: Phase | None, following: Phase | None, now: float):
     return out
 
 
-def stitch(current: Phase | None, following: Phase | None, now: float
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def stitch(current: Phase | None, following: Phase | None, now: float,
+           until: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(times from ``now``, positions, velocities) in plan.joint_names order: the points of
-    ``current`` after ``now``, then those of ``following``. Times strictly increase (a point
-    that does not come after the previous one is dropped); the last velocity is zero."""
+    ``current`` after ``now``, then those of ``following``, up to absolute time ``until``
+    (all of them if None; a gate, where the plan stands still: none at all if it comes before
+    the next point). Times strictly increase (a point that does not come after the previous
+    one is dropped); the last velocity is zero."""
     rows = _remaining(current, following, now)
+    if until is not None:
+        rows = [r for r in rows if r[0] <= until + 1e-9]
+        if not rows:
+            n = len(current.plan.joint_names)
+            return np.zeros(0), np.zeros((0, n)), np.zeros((0, n))
     times = np.array([t for t, _, _ in rows]) - now
     pos = np.array([ph.plan.joint_positions[k] for _, ph, k in rows])
     vel = np.array([ph.plan.joint_velocities[k] for _, ph, k in rows])
@@ -214,11 +221,15 @@ def stitch(current: Phase | None, following: Phase | None, now: float
     return times, pos, vel
 
 
-def stitch_base(robot: Robot, current: Phase | None, following: Phase | None, now: float):
+def stitch_base(robot: Robot, current: Phase | None, following: Phase | None, now: float,
+                until: float | None = None):
     """The planned base motion over the same samples as ``stitch``: (times from now, world
     positions (n, 3), orientations as quaternions x, y, z, w (n, 4), linear and angular world
-    velocities (n, 3) each); the last velocity is zero."""
+    velocities (n, 3) each); the last velocity is zero. Called only where ``stitch`` has
+    samples."""
     rows = _remaining(current, following, now)
+    if until is not None:
+        rows = [r for r in rows if r[0] <= until + 1e-9]
     times = np.array([t for t, _, _ in rows]) - now
     poses = [robot.base_placement(ph.plan.q[k]) for _, ph, k in rows]
     pos = np.array([m.translation for m in poses])

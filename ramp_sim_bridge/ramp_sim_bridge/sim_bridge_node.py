@@ -68,6 +68,9 @@ PARAMETERS = (
     _float("diagnostics_rate", 10.0, 0.1, 1000.0, "diagnostics per simulated second"),
     ("initial_grasp", True, ParameterDescriptor(
         description="start with every gripper grasping at the stance", read_only=True)),
+    ("interpolate_from_desired_state", True, ParameterDescriptor(
+        description="a new trajectory starts from the last setpoint, not the measured state "
+        "(as joint_trajectory_controller's option)", read_only=True)),
 )
 
 
@@ -93,7 +96,8 @@ class SimBridge(Node):
             torsional_stiffness=get("torsional_stiffness"),
             torsional_damping=get("torsional_damping"),
             initial_grasp=get("initial_grasp"),
-            max_start_ahead=get("max_start_ahead")).validate()
+            max_start_ahead=get("max_start_ahead"),
+            interpolate_from_desired_state=get("interpolate_from_desired_state")).validate()
         self.rtf = get("real_time_factor")
         self.chunk = int(round(params.physics_rate / get("publish_rate")))
         if self.chunk < 1:

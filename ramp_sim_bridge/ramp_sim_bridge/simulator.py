@@ -44,6 +44,11 @@ class SimParams:
     # s: a trajectory starting further ahead of the clock is refused. A planner stamps its
     # phases a fraction of a second ahead; decades ahead is a sender on wall time.
     max_start_ahead: float = 10.0
+    # as joint_trajectory_controller's option of that name: a new trajectory starts from the
+    # last setpoint, not the measured state. The planner's trajectories replace each other
+    # mid-plan (a phase joined on, a gate passed); from the measured state, the tracking error
+    # at that instant would become a jump of the setpoint
+    interpolate_from_desired_state: bool = True
 
     @classmethod
     def for_robot(cls, robot: str, **overrides) -> "SimParams":
@@ -201,8 +206,12 @@ class Simulator:
                                    model.lowerPositionLimit[self._qs],
                                    model.upperPositionLimit[self._qs],
                                    model.velocityLimit[self._vs])
-            self.follower.accept(traj, self.t, self.dyn.q[self._qs].copy(),
-                                 self.dyn.v[self._vs].copy(), self.params.max_start_ahead)
+            if self.params.interpolate_from_desired_state:
+                self.follower.sample(self.t)
+                q_from, v_from = self.follower.q_des.copy(), self.follower.v_des.copy()
+            else:
+                q_from, v_from = self.dyn.q[self._qs].copy(), self.dyn.v[self._vs].copy()
+            self.follower.accept(traj, self.t, q_from, v_from, self.params.max_start_ahead)
         except TrajectoryError as exc:
             self.follower.hold(self.t)
             self.emit("error", what="trajectory rejected", reason=str(exc))
