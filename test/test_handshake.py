@@ -100,3 +100,17 @@ def test_one_check_reports_every_overdue_limb_and_a_newer_command_replaces_an_ol
     hs.sent("lh", 0.5, grasp=True)  # the release is superseded: only the grasp is awaited
     assert hs.check(0.51, {"lh": False, "rh": False}, TIMEOUT) == (None, [])
     assert hs.awaited == ("lh",)
+
+
+def test_the_gate_is_a_grip_time_after_the_earliest_unconfirmed_command():
+    hs = Handshake(GRIP, MARGIN)
+    assert hs.gate([]) is None  # nothing to wait for: the whole plan may go out
+    queued = [(2.0, "rh"), (1.0, "lh")]
+    gate = hs.gate(queued)
+    assert (gate.t, gate.limb) == (pytest.approx(1.1), "lh")
+    hs.sent("lh", 1.0, grasp=False)  # sent, not yet confirmed: still the gate
+    gate = hs.gate(queued[:1])
+    assert (gate.t, gate.limb) == (pytest.approx(1.1), "lh")
+    hs.check(1.02, {"lh": False}, TIMEOUT)  # it reports open: the gate passes
+    gate = hs.gate(queued[:1])
+    assert (gate.t, gate.limb) == (pytest.approx(2.1), "rh")

@@ -629,8 +629,9 @@ def test_bad_joint_states_in_a_live_walk_hold_the_robot_and_nothing_detaches(
         burst_end = time.monotonic() + 0.2
         while time.monotonic() < burst_end:
             good = latest["msg"]
-            msg = JointState(header=good.header, name=list(good.name),
-                             position=list(good.position))
+            msg = JointState(name=list(good.name), position=list(good.position))
+            # a hair after the simulator's latest: not dropped as older than the one before
+            msg.header.stamp = cv.to_time(cv.from_time(good.header.stamp) + 0.002)
             if bad == "nan":
                 msg.position[4] = math.nan
             elif bad == "names":

@@ -235,3 +235,17 @@ def test_a_remote_schedule_plans_what_the_schedule_plans(hubrobo):
     finally:
         remote.close()
     assert not remote._proc.is_alive()
+
+
+def test_stitch_up_to_a_gate_ends_at_rest_there(crawl_phases):
+    """The motion a controller gets ends at the gate, where the plan stands still (a gripper
+    opening before the leg lifts); a gate before the next point leaves nothing to send."""
+    leg = crawl_phases[0]
+    release = min(t for t, _, what in leg.commands if what == "release")
+    gate = release + 0.1  # grip_time
+    times, pos, vel = stitch(leg, crawl_phases[1], leg.t0, until=gate)
+    assert leg.t0 + times[-1] <= gate + 1e-9 and len(times) > 1
+    assert np.allclose(pos, pos[0]) and np.allclose(vel, 0.0)  # the robot still, until then
+    full = stitch(leg, crawl_phases[1], leg.t0)[1]
+    assert not np.allclose(full, full[0])  # (and the leg does move after it)
+    assert len(stitch(leg, None, gate - 1e-4, until=gate - 1e-5)[0]) == 0
