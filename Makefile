@@ -33,11 +33,13 @@ $(VENV)/.packages-installed: $(VENV)/.requirements-installed $(PACKAGE_FILES)
 	touch $@
 
 # The models, then one of the paper's cases end to end: sim_bridge, planner and record over
-# DDS, the run folder (bag, summary.json, report/) in runs/demo/, and its summary.
+# DDS, the run folder (bag, summary.json, report/) in runs/demo/, and its summary. On a free
+# ROS domain: the default one may carry the user's own nodes.
 demo: setup
 	$(VENV)/lib/ramp_planner/describe --robot all
 	rm -rf runs/demo/dual_arm_pmd
-	$(VENV)/lib/ramp_bringup_scripts/run_scenario --scenario dual_arm_pmd --out runs/demo/dual_arm_pmd
+	$(VENV)/lib/ramp_bringup_scripts/run_scenario --scenario dual_arm_pmd --out runs/demo/dual_arm_pmd \
+		--domain auto
 
 test: setup
 	$(VENV)/bin/python -m pytest test

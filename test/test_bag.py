@@ -374,3 +374,31 @@ def test_a_full_disk_ends_the_recorder_in_one_line_leaving_a_readable_bag(small_
     assert f"ramp-record: cannot write the bag {bag_dir}" in err and "Errno 28" in err
     contents, messages = read_bag(bag_dir)
     assert sum(1 for m in messages if m.topic == "/flood") > 10  # the flushed chunks
+
+
+def test_a_sigkilled_recorders_bag_is_reindexed_into_one_rosbags_reads(ros_node, tmp_path):
+    """The recorder itself, killed outright in the middle of a stream: `bag reindex` makes
+    its bag one that rosbags opens, with every message that had reached the disk."""
+    node, executor = ros_node
+    flood = node.create_publisher(String, "/flood", 10)
+    bag_dir = tmp_path / "bag"
+    proc = subprocess.Popen([str(ros2_run_path("ramp_bringup_scripts", "record")), "--out",
+                             str(bag_dir), "--topics", "/flood"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    meta = bag_dir / "metadata.yaml"
+    try:
+        deadline, k = time.monotonic() + 60, 0
+        while time.monotonic() < deadline and not (meta.is_file() and yaml.safe_load(
+                meta.read_text())["rosbag2_bagfile_information"]["message_count"] >= 200):
+            flood.publish(String(data=f"message {k}"))
+            k += 1
+            executor.spin_once(timeout_sec=0.002)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    out = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "bag")), "reindex",
+                          str(bag_dir)], capture_output=True, text=True, timeout=120)
+    assert out.returncode in (0, 3) and "Traceback" not in out.stderr, out.stderr
+    with AnyReader([bag_dir], default_typestore=TYPESTORE) as reader:
+        texts = [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()]
+    assert len(texts) >= 200 and all(t.startswith("message ") for t in texts)

@@ -226,7 +226,7 @@ def test_a_diverged_simulation_is_an_error_on_every_channel_and_exits_1():
     import signal
     import threading
 
-    from ramp_msgs_py.lifecycle import run_node
+    from ramp_msgs_py.node_process import run_node
     from ramp_sim_bridge.sim_bridge_node import SimBridge
     context = rclpy.Context()
     rclpy.init(context=context)

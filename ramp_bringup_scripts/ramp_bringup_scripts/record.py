@@ -18,7 +18,7 @@ from functools import partial
 
 import rclpy
 from ramp_msgs_py import qos
-from ramp_msgs_py.lifecycle import run_node
+from ramp_msgs_py.node_process import run_node
 from ramp_msgs_py.naming import LIMBS
 from ramp_msgs_py.qos import qos_to_dict, subscription_for
 from ramp_msgs_py.topics import design_topics

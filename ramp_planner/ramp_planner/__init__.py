@@ -1,1 +1,3 @@
-"""RAMP planner: the ROS-free planning core (robots, kinematics, momentum) and, later, its node."""
+"""RAMP planner: the ROS-free planning core (robots, kinematics, Bezier swings, LRST, momentum
+distribution, gaits, plans, the phase schedule and its checks) and the ``planner`` node
+(planner_node.py) that drives a robot with it."""

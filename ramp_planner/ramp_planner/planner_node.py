@@ -36,7 +36,7 @@ from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
 from ramp_msgs_py.enums import GripperState
-from ramp_msgs_py.lifecycle import run_node
+from ramp_msgs_py.node_process import run_node
 from ramp_msgs_py.params import declare, float_param, int_param, text_param
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String, UInt8

@@ -25,7 +25,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
-from ramp_msgs_py.lifecycle import run_node
+from ramp_msgs_py.node_process import run_node
 from ramp_msgs_py.params import declare, float_param, int_param
 from ramp_msgs_py.enums import GripperState
 from ramp_planner.robots import SPECS, load_robot
