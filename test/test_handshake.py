@@ -114,3 +114,17 @@ def test_the_gate_is_a_grip_time_after_the_earliest_unconfirmed_command():
     hs.check(1.02, {"lh": False}, TIMEOUT)  # it reports open: the gate passes
     gate = hs.gate(queued[:1])
     assert (gate.t, gate.limb) == (pytest.approx(2.1), "rh")
+
+
+def test_a_pause_moves_the_gates_of_the_grippers_awaited():
+    """The plan waits a grip_time (a pause at 1.06): the motion the gate held back is that much
+    later, so a report that comes at 1.12 finds the robot still before its gate (1.2), and the
+    look and the timeout keep counting from when the gripper should have been done."""
+    hs = Handshake(GRIP, MARGIN)
+    hs.sent("lh", 1.0, grasp=False)
+    hs.postpone(1.06, GRIP)
+    assert hs.gate([]).t == pytest.approx(1.2)
+    hs.postpone(1.3, GRIP)  # a pause after it leaves it be
+    assert hs.gate([]).t == pytest.approx(1.2)
+    timed_out, _ = hs.check(1.0 + GRIP + TIMEOUT + 1e-9, {"lh": None}, TIMEOUT)
+    assert timed_out is not None and timed_out.limb == "lh"

@@ -17,7 +17,7 @@ def leg_phase(hubrobo):
 def test_a_hold_names_every_joint_in_order_inside_the_limits(hubrobo):
     q = hubrobo.stance_q()
     lf = hubrobo.limbs["lf"]
-    q[lf.q_idx[0]] = lf.upper[0] + 0.3  # a measurement a hair past a limit, as noise gives
+    q[lf.q_idx[0]] = lf.upper[0] + 0.3  # a measurement past a limit (a joint pushed there)
     names, pos = hold_point(hubrobo, q)
     assert names == hubrobo.joint_names and len(pos) == 12
     assert pos[0] == lf.upper[0]

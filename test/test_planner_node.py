@@ -221,6 +221,7 @@ def test_the_diagnostic_says_what_the_planning_waits_for(probe, tmp_path, hubrob
     ("alpha:=1.5", "alpha"), ("method:=fast", "method must be one of"),
     ("robot:=spider", "robot must be one of"), ("manipulability_floor:=-0.1",
                                                  "manipulability_floor"),
+    ("grip_time:=0.105", "multiple of the plans' step"), ("alpha:=half", "expected a number"),
 ])
 def test_bad_parameters_stop_the_planner_with_a_message(tmp_path, param, message):
     import subprocess

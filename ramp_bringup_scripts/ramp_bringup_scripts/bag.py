@@ -266,7 +266,11 @@ def reindex(directory: str | os.PathLike) -> BagContents:
     contents, messages = read_bag(directory)
     messages = list(messages)
     custom.pop("complete", None)  # the writer's own flag, written anew
-    custom[REINDEXED] = path.name + ".damaged"
+    damaged = path.name + ".damaged"
+    k = 1
+    while (directory / damaged).exists():  # reindexed before: keep every original
+        damaged, k = f"{path.name}.damaged.{k}", k + 1
+    custom[REINDEXED] = damaged
     staging = directory / ".reindex"
     with BagWriter(staging, custom_data=custom, file_name=path.name) as writer:
         for name, topic in contents.topics.items():

@@ -25,8 +25,11 @@ def info(directory: str) -> tuple[str, list[str]]:
             "rosbag2_bagfile_information"].get("custom_data") or {}
     except (OSError, KeyError, TypeError, yaml.YAMLError):
         pass
-    lines = [f"bag {directory}: {count} messages readable, recorder finalised it: "
-             f"{meta.get('complete', 'unknown')}"]
+    finalised = ("no (reindexed from " + meta["reindexed_from"] + ")"
+                 if "reindexed_from" in meta else
+                 {"true": "yes", "false": "no"}.get(meta.get("complete"), "unknown"))
+    lines = [f"bag {directory}: {count} messages readable; its recorder finalised it: "
+             f"{finalised}"]
     lines += [f"  {t.name} [{t.type}]: {t.message_count}" for t in contents.topics.values()]
     return "\n".join(lines), contents.errors
 

@@ -29,7 +29,9 @@ def occupants(domain: int, seconds: float = DISCOVERY_S) -> tuple[list[str], lis
     node = _probe(domain)
     deadline = time.monotonic() + seconds
     while True:
-        nodes = sorted(n for n in node.get_node_names() if not n.startswith(PROBE))
+        # hidden nodes (a leading "_", as the ros2cli daemon's) are tools, not a run
+        nodes = sorted(n for n in node.get_node_names()
+                       if not n.startswith(PROBE) and not n.startswith("_"))
         names = sorted(t for t, _ in node.get_topic_names_and_types() if t not in _EVERYWHERE)
         if time.monotonic() >= deadline:
             return nodes, names

@@ -160,7 +160,7 @@ def main(args=None) -> int:
         return run_node(lambda: Recorder(writer, opts.topics, expected=expected), "ramp-record",
                         argv)
     finally:
-        if not writer.closed:  # the node was never built, or its stop() failed
+        if not writer.closed:  # the node was never built (its stop() closes it)
             writer.custom_data["wall_end_ns"] = str(time.time_ns())
             try:
                 writer.close()

@@ -55,6 +55,7 @@ class RunData:
     events: list[dict] = field(default_factory=list)
     bag_errors: list[str] = field(default_factory=list)  # read around: damage, undecodable
     bag_complete: bool = True  # the recorder finalised the bag (not killed, not disk-full)
+    bag_damaged: bool = False  # the file was read up to damage (what follows it is lost)
 
     def grasping_at(self, limb: str, t: float) -> bool:
         s = self.state[limb].at(t)
@@ -135,5 +136,6 @@ def load_run(bag_dir: str | Path) -> RunData:
         joints=_series(raw["joints"], len(joint_names)), joint_names=joint_names,
         clock=np.array(raw["clock"]), log_span=(first or 0.0, last or 0.0),
         events=evts, bag_errors=contents.errors + decode.errors(),
+        bag_damaged=bool(contents.errors),
         # other recorders do not say; a reindexed bag was not finalised by its writer
         bag_complete=identity.get("complete") != "false" and REINDEXED not in identity)

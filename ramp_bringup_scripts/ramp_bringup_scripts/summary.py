@@ -86,7 +86,7 @@ def summarize(bag_dir: str | Path) -> dict:
     sim_time = float(np.ptp(run.clock)) if run.clock.size else run.log_span[1] - run.log_span[0]
     # no terminal event: the run timed out, unless the bag lost its end (a recorder killed or
     # out of disk, a damaged file): then nobody can tell, and a timeout with zeros would lie
-    damaged = bool(run.bag_errors) or not run.bag_complete
+    damaged = run.bag_damaged or not run.bag_complete  # (a bad message alone loses no end)
     outcome = next((events.OUTCOMES[e["kind"]] for e in run.events
                     if e["kind"] in events.OUTCOMES), INCOMPLETE if damaged else "timeout")
     solves = [float(e["lrst_solve_ms"]) for e in run.events

@@ -49,6 +49,7 @@ class _Awaited:
     due: float  # when the command was due (the plan's time of it)
     grasp: bool  # what it asks for
     look: float  # when to look next
+    gate: float  # where its limb's motion waits for it (a pause moves it)
 
 
 class Handshake:
@@ -63,7 +64,14 @@ class Handshake:
 
     def sent(self, limb: str, due: float, grasp: bool) -> None:
         """A grasp (True) or release (False) command of ``limb`` went out, due at ``due``."""
-        self._awaited[limb] = _Awaited(due, grasp, due + self.grip_time - self.margin)
+        self._awaited[limb] = _Awaited(due, grasp, due + self.grip_time - self.margin,
+                                       due + self.grip_time)
+
+    def postpone(self, after: float, delay: float) -> None:
+        """The plan after ``after`` moved ``delay`` later (a pause): so do its gates."""
+        for a in self._awaited.values():
+            if a.gate > after:
+                a.gate += delay
 
     @property
     def awaited(self) -> tuple[str, ...]:
@@ -75,7 +83,7 @@ class Handshake:
         only, and holds there, at rest, until the gripper reports: so a late planner costs
         time, and no limb moves on a gripper that has not done what it was told."""
         gates = [Gate(t + self.grip_time, limb) for t, limb in queued]
-        gates += [Gate(a.due + self.grip_time, limb) for limb, a in self._awaited.items()]
+        gates += [Gate(a.gate, limb) for limb, a in self._awaited.items()]
         return min(gates, key=lambda g: g.t, default=None)
 
     def check(self, now: float, reported: Mapping[str, bool | None], timeout: float

@@ -31,9 +31,9 @@ def hold_point(robot: Robot, q: np.ndarray) -> tuple[tuple[str, ...], np.ndarray
 
 def hold_configuration(measured: np.ndarray | None, measured_is_latest: bool,
                        phase: Phase | None, t: float) -> np.ndarray | None:
-    """The configuration to hold at time t: the latest measured one if it passed the checks;
-    else, while a phase is placed, the plan's at t (where the controller is taking the robot);
-    else the last measured one that passed; None if there is none of them."""
+    """The configuration to hold at time t: the latest measured one if it passed the checks
+    (and is not stale); else, while a phase is placed, the plan's at t (where the controller
+    is taking the robot); else the last measured one that passed; None if there is none."""
     if measured is not None and (measured_is_latest or phase is None):
         return measured
     if phase is not None:

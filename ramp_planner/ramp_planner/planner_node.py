@@ -3,14 +3,14 @@ through joint_trajectory_controller/joint_trajectory and the gripper commands.
 
     ros2 run ramp_planner planner --ros-args -p robot:=hubrobo -p method:=ramp -p alpha:=0.5
 
-It waits for joint_states, odom and every gripper's state; then, phase by phase (schedule.py),
-it plans from where the running phase will leave the robot (its joints' end; the measured base
-moved as the phase still plans to move it, then fitted to the grippers that hold the surface),
-and publishes
-the rest of the running phase joined to the next one, before it is due; the phases are
-planned in a child process (worker.py). Gripper commands go out at their times, and a limb
-moves on only once its gripper reports what it was told (else the plan waits, up to
-``gripper_timeout``). Reaction-aware: when a support gripper's tension passes
+It waits for joint_states, odom, every gripper's state and a controller; then, phase by phase
+(schedule.py), it plans from where the running phase will leave the robot (its joints' end;
+the measured base moved as the phase still plans to move it, then fitted to the grippers that
+hold the surface), and publishes the rest of the running phase joined to the next one, before
+it is due, up to the next gate (the end of a gripper's standstill: the rest follows once the
+gripper reports); the phases are planned in a child process (worker.py). Gripper commands go
+out at their times, and a limb moves on only once its gripper reports what it was told (else
+the plan waits, up to ``gripper_timeout``). Reaction-aware: when a support gripper's tension passes
 ``safety_fraction`` of ``holding_force`` it slows the rest of the running phase (``slowdown``);
 a detached support, a flagged plan (singular, joint limit) or stale joint states (older than
 ``stale_timeout`` wall seconds) make it hold where the robot is, with an event and an ERROR
@@ -51,8 +51,8 @@ from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
 from .robots import SPECS, load_robot
-from .schedule import (PlanSettings, pause_rest, slow_rest, slowed_time, start_of_next, stitch,
-                       stitch_base)
+from .schedule import (DT, PlanSettings, pause_rest, slow_rest, slowed_time, start_of_next,
+                       stitch, stitch_base)
 from .state import configuration
 from .worker import RemoteSchedule
 
@@ -101,8 +101,7 @@ PARAMETERS = (
                 "planner's clock (a clock mismatch: see use_sim_time)"),
     float_param("gripper_timeout", 1.0, 0.05, 60.0,
                 "hold when a gripper has not opened (or grasped) this long after grip_time, s"),
-    # at most sim_bridge's max_start_ahead: a start further ahead is taken for a clock mismatch
-    float_param("start_delay", 0.2, 0.0, 10.0, "first phase this long after the state, s",
+    float_param("start_delay", 0.2, 0.0, 60.0, "first phase this long after the state, s",
                 read_only=True),
     float_param("rate", 50.0, 1.0, 1000.0, "control loop rate, Hz of the node's clock",
                 read_only=True),
@@ -146,6 +145,11 @@ class Planner(Node):
             raise ValueError(f"robot must be one of {', '.join(SPECS)}, not {robot_name!r}")
         if method not in METHODS:
             raise ValueError(_bad_method(method))
+        # a gate is the end of a standstill, which the plan makes whole steps long
+        grip = get("grip_time")
+        if abs(grip / DT - round(grip / DT)) > 1e-6:
+            raise ValueError(f"grip_time = {grip:g} s: it must be a multiple of the plans' "
+                             f"step, {DT:g} s")
         self.robot = load_robot(robot_name)
         gait = gait_for(robot_name, {name: get(name) for name, _, _ in PARAMETERS})
         # the phases are planned in a child process (worker.py): planning holds the GIL
@@ -353,17 +357,17 @@ class Planner(Node):
             return
         if (self._joints is not None
                 and time.monotonic() - self._joints.received > self.stale_timeout):
+            self._good = (self._good[0], None)  # where the robot was long ago: not the hold
             self._hold(f"joint_states are older than {self.stale_timeout:g} s", kind="hold")
             return
         q = self._measured_q()
-        if q is not None:
-            self._good = (q, self._joints.received)
         if q is None:
             if self.mode == "stepping":
                 self._hold(self.problem, kind="hold")
             return
         if not self._on_clock():
             return
+        self._good = (q, self._joints.received)
         self.problem = ""
         self._send_commands(now)
         if self._await_grippers(now) or self._watch_reactions(now):
@@ -519,13 +523,15 @@ class Planner(Node):
         return phase
 
     def _publish(self) -> None:
-        """The rest of the running phase and the next one, timed from now: the joint
-        trajectory, the base trajectory and their paths as markers."""
+        """The rest of the running phase and the next one, timed from now, up to the next
+        gate: the joint trajectory, the base trajectory and their paths as markers."""
         now = self.now()
         # motion only up to the next gate: the controller holds there until its gripper
         # reports (_release_gate sends the rest)
         gate = self._gate()
         self._published_gate = gate
+        if (self.following or self.current).t1 <= now + 1e-9:
+            return  # all of it is past: the controller holds the end
         # stamped with its absolute start, not 0 ("on receipt"): a controller that gets it
         # late drops what is already past and stays in step with the gripper commands
         until = None if gate is None else gate.t
@@ -551,7 +557,11 @@ class Planner(Node):
         self.pub_markers.publish(markers)
 
     def _send_commands(self, now: float) -> None:
-        while self.commands and self.commands[0][0] <= now:
+        """The gripper commands that are due, but none of those after a gate whose gripper
+        has not yet reported: they belong to the motion that waits there (and move with it)."""
+        waiting = None if self.handshake is None else self.handshake.gate(())
+        while self.commands and self.commands[0][0] <= now and (
+                waiting is None or self.commands[0][0] < waiting.t - GATE_EPS):
             due, limb, what = self.commands.pop(0)
             self.pub_grip[limb].publish(Bool(data=what == "grasp"))
             self.get_logger().debug(f"gripper {limb}: {what} (due at {due:.3f} s)")
@@ -639,6 +649,8 @@ class Planner(Node):
             self.following = self.following.shifted(self.following.t0 + delay)
         self.commands = [(tc + delay if tc > at else tc, limb, what)
                          for tc, limb, what in self.commands]
+        if self.handshake is not None:
+            self.handshake.postpone(at, delay)
         self._publish()
         return True
 

@@ -37,6 +37,9 @@ class PlanSettings:
     floor: float = 0.0  # ramp_qp's manipulability floor
 
 
+DT = 0.01  # s, the plans' step: standstills (grip_time) are whole numbers of it
+
+
 @dataclass
 class Phase:
     """One planned phase at its absolute start time ``t0``."""
@@ -87,7 +90,7 @@ class Schedule:
 
     def __init__(self, robot: Robot, gait: CrawlGait | SingleStep, method: str, alpha: float,
                  goal_distance: float | None = None, weights: LrstWeights = LrstWeights(),
-                 dt: float = 0.01, singular_threshold: float = 0.02,
+                 dt: float = DT, singular_threshold: float = 0.02,
                  manipulability_floor: float = 0.0):
         gait.validate(robot.limbs)
         self.robot, self.gait, self.dt = robot, gait, dt

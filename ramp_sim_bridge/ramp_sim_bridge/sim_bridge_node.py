@@ -22,6 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.duration import Duration
 from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
@@ -217,6 +218,7 @@ class SimBridge(Node):
             self.sim.emit("error", what=what, reason=reason)
             self._flush_events()
             self._publish_diagnostics()
+            self.pub_events.wait_for_all_acked(Duration(seconds=1.0))  # it must get out
         except Exception as exc:  # noqa: BLE001 - a channel down must not hide the failure
             self.get_logger().error(f"could not report it: {exc!r}")
 
