@@ -471,10 +471,11 @@ def test_a_planner_stopped_mid_gait_stops_the_robot(probe, tmp_path):
         procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=ramp", "alpha:=0.5",
                                    "use_sim_time:=true",
                                    "wait_for_subscribers:=2"))  # the simulator and the probe
-        probe.wait_for(lambda: any(e["kind"] == "released" for e in probe.events),
+        # the leg's motion sent on (past its gate: the gripper reported open)
+        probe.wait_for(lambda: any(e["kind"] == "released" for e in probe.events)
+                       and probe.trajectories and len(probe.trajectories[-1].points) > 1,
                        "the first leg phase under way", timeout=120, procs=procs)
         before = len(probe.trajectories)
-        assert before >= 1 and len(probe.trajectories[-1].points) > 1
         codes = procs.stop(["planner"])
         # it has exited, and it waited for the acks: what it sent is here, to be taken
         probe.wait_for(lambda: any(e["kind"] == "hold" for e in probe.events)
