@@ -40,7 +40,8 @@ PLANNER_KEYS = {"stride", "step_height", "lift", "swing_period", "base_move", "b
                 "w_hmax", "w_hmean", "safety_fraction", "slowdown", "stale_timeout",
                 "gripper_timeout"}
 SIM_KEYS = {"real_time_factor", "contact_stiffness", "contact_damping", "holding_force",
-            "gravity", "grasp_tolerance", "physics_rate", "publish_rate"}
+            "gravity", "grasp_tolerance", "physics_rate", "publish_rate",
+            "interpolate_from_desired_state"}
 TERMINAL = set(events.OUTCOMES) | {"hold"}
 STARTUP_TIMEOUT = 120.0  # wall s for the processes to find each other and plan a first phase
 
