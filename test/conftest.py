@@ -27,14 +27,27 @@ def robot(request):
     return load_robot(request.param)
 
 
+def tmpfs(path, options: str):
+    """A tmpfs mounted at ``path`` for the with-block (the test is skipped where mounting is
+    not allowed)."""
+    import contextlib
+    import subprocess
+
+    @contextlib.contextmanager
+    def mounted():
+        path.mkdir()
+        if subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)],
+                          capture_output=True).returncode != 0:
+            pytest.skip("mounting a tmpfs is not allowed here")
+        try:
+            yield path
+        finally:
+            subprocess.run(["umount", "-l", str(path)], capture_output=True)
+    return mounted()
+
+
 @pytest.fixture
 def small_disk(tmp_path):
-    """A 256 KiB tmpfs (skipped where mounting is not allowed): for running out of disk."""
-    import subprocess
-    mount = tmp_path / "disk"
-    mount.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mount)],
-                      capture_output=True).returncode != 0:
-        pytest.skip("mounting a tmpfs is not allowed here")
-    yield mount
-    subprocess.run(["umount", "-l", str(mount)], capture_output=True)
+    """A 256 KiB tmpfs: for running out of disk."""
+    with tmpfs(tmp_path / "disk", "size=256k") as mount:
+        yield mount

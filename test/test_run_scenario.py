@@ -221,18 +221,11 @@ def test_a_planner_can_be_fed_a_replayed_run(run_dir, tmp_path):
 
 
 def test_a_read_only_out_ends_run_scenario_in_one_line_naming_path_and_errno(tmp_path):
-    import subprocess as sp
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    if sp.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(ro)],
-              capture_output=True).returncode != 0:
-        pytest.skip("mounting a tmpfs is not allowed here")
-    try:
-        res = sp.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
-                      "--scenario", "dual_arm_bl", "--out", str(ro / "run"), "--domain", "auto"],
-                     capture_output=True, text=True, timeout=120)
-    finally:
-        sp.run(["umount", "-l", str(ro)], capture_output=True)
+    from conftest import tmpfs
+    with tmpfs(tmp_path / "ro", "ro,size=64k") as ro:
+        res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "run_scenario")),
+                              "--scenario", "dual_arm_bl", "--out", str(ro / "run"),
+                              "--domain", "auto"], capture_output=True, text=True, timeout=120)
     assert res.returncode == 2 and "Traceback" not in res.stderr
     (line,) = res.stderr.strip().splitlines()
     assert str(ro / "run") in line and "Errno 30" in line
