@@ -174,3 +174,21 @@ def test_integer_values_of_floating_point_parameters_are_taken(listener, tmp_pat
     refused = set_text.result().results[0]
     assert not refused.successful and "DOUBLE" in refused.reason
     assert after.result().values[0].double_value == 0.0
+
+
+@pytest.mark.parametrize("sim_time,said", [(True, "waiting for /clock: use_sim_time is true"),
+                                           (False, "waiting for joint_states, odom")])
+def test_a_planner_started_alone_says_what_it_waits_for(tmp_path, sim_time, said):
+    """Nothing else on the domain: its log says what it waits for (the simulator's /clock
+    first, with use_sim_time, whose timers on the node's clock would never fire)."""
+    planner = readme_first_run()["planner"]
+    if not sim_time:
+        planner = without(planner, "use_sim_time")
+    with ProcessGroup(tmp_path / "logs") as procs:
+        procs.start("planner", planner)
+        log = tmp_path / "logs" / "planner.log"
+        deadline = time.monotonic() + 60
+        while said not in log.read_text():
+            assert not procs.exited() and time.monotonic() < deadline, log.read_text()
+            time.sleep(0.1)  # polling the log file for the line
+    assert re.search(rf"\[INFO\].*{re.escape(said)}", log.read_text())

@@ -14,6 +14,11 @@ from dataclasses import dataclass
 from ramp_msgs_py.enums import GripperState
 
 
+NO_CLOCK = ("waiting for /clock: use_sim_time is true but no /clock has arrived; start the "
+            "simulator (it publishes /clock), or set use_sim_time:=false for a robot that "
+            "stamps wall time")
+
+
 class StampStatus(enum.Enum):
     OK = "ok"
     NO_CLOCK = "no_clock"  # use_sim_time, and no /clock has arrived yet (the clock reads 0)
@@ -37,10 +42,7 @@ def check_stamp(stamp: float, now: float, tolerance: float, use_sim_time: bool,
     whether something publishes /clock (a simulator owns time); a graph query, asked only on
     a mismatch."""
     if use_sim_time and now == 0.0:
-        return StampVerdict(StampStatus.NO_CLOCK,
-                            "use_sim_time is true but no /clock has arrived: start the "
-                            "simulator (it publishes /clock), or set use_sim_time:=false for "
-                            "a robot that stamps wall time")
+        return StampVerdict(StampStatus.NO_CLOCK, NO_CLOCK)
     if abs(stamp - now) <= tolerance:
         return StampVerdict(StampStatus.OK)
     clock = "simulation" if use_sim_time else "wall"

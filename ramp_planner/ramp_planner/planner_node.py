@@ -31,6 +31,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from ramp_msgs_py import conversions as cv
@@ -46,7 +47,7 @@ from visualization_msgs.msg import MarkerArray
 from .gait import gait_for
 from .handshake import Handshake, grip_margin
 from .hold import hold_configuration, hold_point
-from .inputs import StampStatus, check_order, check_stamp, gripper_state
+from .inputs import NO_CLOCK, StampStatus, check_order, check_stamp, gripper_state
 from .lrst import LrstWeights
 from .plan import METHODS
 from .reaction import GripperReading, ReactionMonitor, Verdict
@@ -113,6 +114,7 @@ PARAMETERS = (
               "itself: DDS discovery can take seconds)", read_only=True),
 )
 ANNOUNCE_EVERY_S = 5.0  # wall s between the log lines of a wait that goes on
+ANNOUNCE_TICK_S = 0.5  # wall s between looks at what it waits for
 
 
 class JointSample(NamedTuple):
@@ -204,7 +206,11 @@ class Planner(Node):
         self.slowed = False
         self.plan_times_ms: list[float] = []
         self.create_timer(1.0 / get("rate"), self._tick)
-        self.create_timer(0.5, self._publish_diagnostics)
+        # on wall time: with use_sim_time and no /clock yet, timers on the node's clock never
+        # fire, and the planner would wait in silence
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.5, self._publish_diagnostics, clock=steady)
+        self.create_timer(ANNOUNCE_TICK_S, self._announce, clock=steady)
         # after the declarations: rclpy itself refuses read-only names and values out of range
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
@@ -350,8 +356,6 @@ class Planner(Node):
         monitor, hand the measured state to the planning, move on to the next phase (under
         the lock: the planning thread places a phase only if the robot is not held)."""
         now = self.now()
-        if self.mode == "waiting":
-            self._announce()
         if self.input_error:
             self._hold(self.input_error, kind="error")
             return
@@ -410,7 +414,11 @@ class Planner(Node):
     def _announce(self) -> None:
         """Log what the planner waits for (or why it refuses to start): when that changes,
         and every ANNOUNCE_EVERY_S while it goes on."""
+        if self.mode != "waiting":
+            return
         text = self.clock_error or self.problem or self.planning_status
+        if self.use_sim_time and self.now() == 0.0:  # the loop does not even tick
+            text = NO_CLOCK
         key = "clock" if self.clock_error else text
         last, at = self._said
         wall = time.monotonic()
