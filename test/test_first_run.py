@@ -11,14 +11,13 @@ import time
 from pathlib import Path
 
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from ramp_msgs_py import qos, topics
 from std_msgs.msg import String
+from rosnode import TestNode
 from test_workspace import ros2_run_path
 from trajectory_msgs.msg import JointTrajectory
 
@@ -50,32 +49,10 @@ def without(argv: list[str], name: str) -> list[str]:
     return argv[:k - 1] + argv[k + 1:]
 
 
-class Listener:
-    """A test node with the subscriptions it is given, in a context of its own."""
-
-    def __init__(self):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node("first_run_probe", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def wait_for(self, condition, what, timeout, procs):
-        deadline = time.monotonic() + timeout
-        while not condition():
-            assert not procs.exited(), f"{procs.exited()} exited while waiting for {what}"
-            assert time.monotonic() < deadline, f"timed out waiting for {what}"
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
-
 @pytest.fixture
 def listener():
-    p = Listener()
+    """A test node with only the subscriptions each test gives it."""
+    p = TestNode("first_run_probe")
     yield p
     p.close()
 

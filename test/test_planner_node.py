@@ -12,11 +12,11 @@ import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
 from ramp_msgs_py import conversions as cv
 from ramp_msgs_py import qos, topics
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt8
+from rosnode import TestNode
 from test_workspace import ros2_run_path
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
@@ -29,15 +29,11 @@ SIM = ros2_run_path("ramp_sim_bridge", "sim_bridge")
 TERMINAL = {"goal_reached", "detached", "singularity", "joint_limit", "error", "hold"}
 
 
-class Probe:
+class Probe(TestNode):
     """A test node that listens to the planner's outputs (and can fake the robot)."""
 
     def __init__(self):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node("planner_probe", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        super().__init__("planner_probe")
         self.events, self.trajectories, self.diag = [], [], {}
         self.base, self.markers, self.odom = [], [], None
         n = self.node
@@ -56,19 +52,6 @@ class Probe:
     def _on_diag(self, msg):
         for st in msg.status:
             self.diag[st.name] = st
-
-    def wait_for(self, condition, what, timeout=240.0, procs=None):
-        deadline = time.monotonic() + timeout
-        while not condition():
-            if procs is not None and procs.exited():
-                raise AssertionError(f"{procs.exited()} exited while waiting for {what}")
-            assert time.monotonic() < deadline, f"timed out waiting for {what}"
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 def run(exe, *params):
