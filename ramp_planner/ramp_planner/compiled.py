@@ -18,6 +18,9 @@ import warnings
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
+
+from .quiet import stdout_silenced
 
 
 def cache_dir() -> Path:
@@ -53,3 +56,57 @@ def compile_function(f: ca.Function, with_jacobian: bool = True) -> ca.Function:
                           "machine", RuntimeWarning, stacklevel=2)
             return f
     return ca.external(f.name(), str(lib))
+
+
+class Buffered:
+    """A CasADi function evaluated in place: write ``args[i][:]``, call, read ``res[j]``
+    (flat, column-major)."""
+
+    def __init__(self, f: ca.Function, quiet_first: bool = False):
+        self.quiet = quiet_first  # its first evaluation's prints silenced
+        self.buffer, self._eval = f.buffer()
+        self.args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self.res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+        for i, a in enumerate(self.args):
+            self.buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self.res):
+            self.buffer.set_res(i, memoryview(r))
+
+    def __call__(self):
+        if self.quiet:
+            self.quiet = False
+            with stdout_silenced():
+                self._eval()
+        else:
+            self._eval()
+        return self.res
+
+    @property
+    def failed(self) -> bool:
+        """The last evaluation's return code was not 0 (a QP solver's failure)."""
+        return self.buffer.ret() != 0
+
+
+class ChunkedMap:
+    """A per-sample function over any number of samples: compiled mapped over ``chunk``
+    samples at a time and evaluated in place, the last chunk padded by repeating its last
+    sample. Inputs and outputs are (samples x size) arrays, each sample's column-major."""
+
+    def __init__(self, f: ca.Function, chunk: int = 64):
+        self.chunk = chunk
+        self.f = Buffered(compile_function(f.map(f"{f.name()}_{chunk}", "serial", chunk, [], []),
+                                           with_jacobian=False))
+        self.sizes_out = [f.nnz_out(i) for i in range(f.n_out())]
+
+    def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        n, c = len(inputs[0]), self.chunk
+        out = [np.empty((n, size)) for size in self.sizes_out]
+        for start in range(0, n, c):
+            stop = min(start + c, n)
+            for arg, x in zip(self.f.args, inputs):
+                block = arg.reshape(c, -1)
+                block[:stop - start] = x[start:stop]
+                block[stop - start:] = x[stop - 1]
+            for dest, res in zip(out, self.f()):
+                dest[start:stop] = res.reshape(c, -1)[:stop - start]
+        return out

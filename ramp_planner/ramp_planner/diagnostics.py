@@ -15,12 +15,14 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
+from .cache import per_robot
 from .commands import GripperCommand
-from .kinematics import WORLD_ALIGNED, manipulability_of, task_of, task_rows
+from .compiled import ChunkedMap
+from .kinematics import manipulability_of
 from .momentum import row_groups
 from .robots import Robot
+from .wholebody import WholeBody
 
 
 class PlanVerdict(enum.StrEnum):
@@ -113,35 +115,39 @@ def support_drift(robot: Robot, t: np.ndarray, commands: list[GripperCommand],
     return drift
 
 
+@per_robot
+def _state_map(robot: Robot) -> ChunkedMap:
+    return ChunkedMap(WholeBody(robot).state_function())
+
+
+def plan_states(robot: Robot, q: np.ndarray, v: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(L, tasks, J_m) at every tick of a plan (q, v: Pinocchio's layout, one row a tick,
+    already checked): the centroidal momentum of Eq. (1) (ticks x nb), every gripper's task
+    coordinates (ticks x limbs x 3, kinematics.gripper_tasks) and J_m (ticks x limbs x 3 x 3,
+    kinematics.gripper_jacobians), compiled (wholebody.py) and evaluated over every tick at
+    once."""
+    n, n_l = len(q), len(robot.limb_names)
+    if n == 0:
+        return np.zeros((0, robot.nb)), np.zeros((0, n_l, 3)), np.zeros((0, n_l, 3, 3))
+    mom, tasks, jm = _state_map(robot)(np.asarray(q, float), np.asarray(v, float))
+    return (mom, tasks.reshape(n, n_l, 3),
+            jm.reshape(n, 3, n_l, 3).transpose(0, 2, 3, 1))
+
+
 def diagnose(robot: Robot, t: np.ndarray, q: np.ndarray, v: np.ndarray,
              commands: list[GripperCommand], swings: list[SwingReport],
              singular_threshold: float) -> PlanDiagnostics:
     """Reaction per swing, manipulability, joint margins, support drift and the verdict of
     the plan sampled at times t (q, v: Pinocchio's layout, one row a tick)."""
-    data = robot.new_data()
     n = len(t)
-    model = robot.model
-    # The plan's own states (already checked): momentum.total_momentum without its checks.
-    mom = np.array([pin.computeCentroidalMomentum(model, data, q[k], v[k]).vector
-                    for k in range(n)]).reshape(n, 6)[:, robot.rows]
+    mom, tasks, jms = plan_states(robot, q, v)
     ldot = np.gradient(mom, t, axis=0) if n > 1 else np.zeros_like(mom)
     lin, ang = row_groups(robot)
     names = robot.limb_names
     chains = [robot.limbs[name] for name in names]
     speed = {name: float(np.max(np.abs(v[:, chain.v_idx]) / chain.velocity_limit))
              for name, chain in zip(names, chains)}
-    # One kinematics pass per tick for every limb: gripper tasks and J_m (the same numbers
-    # as kinematics.gripper_tasks and gripper_jacobians), then one batched SVD over all.
-    rows = task_rows(robot)
-    tasks = np.empty((n, len(names), 3))
-    jms = np.empty((n, len(names), 3, 3))
-    for k in range(n):
-        pin.computeJointJacobians(model, data, q[k])
-        pin.updateFramePlacements(model, data)
-        for i, chain in enumerate(chains):
-            tasks[k, i] = task_of(robot, data.oMf[chain.frame_id])
-            jms[k, i] = pin.getFrameJacobian(model, data, chain.frame_id,
-                                             WORLD_ALIGNED)[rows][:, chain.v_idx]
     sv = np.linalg.svd(jms, compute_uv=False) if n else np.ones((0, len(names), 3))
     manip = {name: float(np.min(manipulability_of(sv[:, i]), initial=np.inf))
              for i, name in enumerate(names)}

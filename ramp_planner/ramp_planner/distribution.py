@@ -36,6 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from .cache import PerRobot, per_robot
+from .md_compiled import md_tick_compiled
 from .kinematics import WORLD_ALIGNED, base_velocity_map, manipulability_of, task_rows
 from .quiet import stdout_silenced
 from .robots import Robot, check_vector
@@ -239,21 +240,29 @@ def _check_swing(robot: Robot, swing_limb: str, swing_velocity) -> np.ndarray:
 
 def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha: float,
             data=None, eps: float = DLS_EPS, lam_max: float = DLS_LAMBDA_MAX,
-            swing_coupling: SwingCoupling | str = SwingCoupling.ALPHA) -> Tick:
+            swing_coupling: SwingCoupling | str = SwingCoupling.ALPHA,
+            compiled: bool = True) -> Tick:
     """The momentum distribution of Eq. (5)-(8) at configuration q (see the module doc).
 
     swing_coupling "alpha" (the reference's H_b' = H_b - alpha H_bm,sw J_sw^+ J_b,sw): the
     total momentum is (1 - alpha) times the swing limb's actual momentum H_bm,sw phidot_sw.
     "full" (H_b' = H_b - H_bm,sw J_sw^+ J_b,sw): the total momentum is (1 - alpha) L_sw, the
     swing momentum with the base still, so alpha = 0.5 halves the alpha = 0 momentum exactly.
-    Both coincide at alpha = 0 and 1."""
+    Both coincide at alpha = 0 and 1.
+
+    ``compiled``: the compiled tick (md_compiled.py) where it applies; False: the numpy
+    route only (the reference it is tested against)."""
     coupling_kind = check_swing_coupling(swing_coupling)
     alpha = check_alpha(alpha)
     xdot_sw = _check_swing(robot, swing_limb, swing_velocity)
     q = robot.check_configuration(q)
-    kin = LimbKinematics(robot, q, robot.new_data() if data is None else data)
     names = robot.limb_names
     k_sw = names.index(swing_limb)
+    scale = alpha if coupling_kind is SwingCoupling.ALPHA else 1.0
+    fast = md_tick_compiled(robot)(q, k_sw, xdot_sw, alpha, scale, eps) if compiled else None
+    if fast is not None:  # every limb provably away from a singularity: J^+ = J^-1
+        return Tick(fast.xdot_b, dict(zip(names, fast.joints)), _LazySigma(names, fast.jm_all))
+    kin = LimbKinematics(robot, q, robot.new_data() if data is None else data)
     # One batched solve for every limb: J^+ J_b (the joints per unit base velocity) and,
     # in an extra column, J^+ xdot_sw (used for the swing limb only).
     n_l, nb = len(names), robot.nb
@@ -274,7 +283,7 @@ def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha:
     l_sw = kin.hbm_all[k_sw] @ phid_sw0
     # H_b' - sum_sup H_bm,i J_i^+ J_b,i (Eq. (8)) as one (nb x 3 limbs) @ (3 limbs x nb) product.
     hbm_w = kin.hbm_flat.copy()
-    hbm_w[:, 3 * k_sw:3 * k_sw + 3] *= alpha if coupling_kind is SwingCoupling.ALPHA else 1.0
+    hbm_w[:, 3 * k_sw:3 * k_sw + 3] *= scale
     h_eff = kin.hb + hbm_w @ coupling.reshape(3 * n_l, nb)
     try:
         xdot_b = -alpha * np.linalg.solve(h_eff, l_sw)
@@ -283,6 +292,25 @@ def md_tick(robot: Robot, q: np.ndarray, swing_limb: str, swing_velocity, alpha:
     joint = coupling @ xdot_b
     joint[k_sw] += phid_sw0
     return Tick(xdot_b, dict(zip(names, joint)), sig, damped)
+
+
+def still_grippers(robot: Robot, q: np.ndarray, xdot_b: np.ndarray, data=None,
+                   eps: float = DLS_EPS, lam_max: float = DLS_LAMBDA_MAX
+                   ) -> dict[str, np.ndarray]:
+    """Every limb's joint velocities that keep its gripper still while the base moves at
+    xdot_b (Eq. (6) with xdot_e = 0: phidot = -J_m^+ J_b xdot_b), J_m^+ md_tick's: the
+    compiled inverses where every limb is provably away from a singularity, else the damped
+    pseudo-inverse. ``q`` and ``xdot_b`` are the caller's, already checked."""
+    names = robot.limb_names
+    fast = md_tick_compiled(robot)(q, None, np.zeros(3), 0.0, 0.0, eps)
+    if fast is not None:
+        return dict(zip(names, fast.coupling @ xdot_b))
+    kin = LimbKinematics(robot, q, robot.new_data() if data is None else data)
+    pinv = undamped_inverse_batch(kin.jm_all, eps)
+    if pinv is None:  # near a singularity: the damped SVD route
+        pinv, _ = damped_pinv_batch(kin.jm_all, eps, lam_max)
+    joint = -pinv @ (kin.jb_all @ xdot_b)[:, :, None]
+    return {name: joint[i, :, 0] for i, name in enumerate(names)}
 
 
 # --- ramp_qp ---------------------------------------------------------------------------

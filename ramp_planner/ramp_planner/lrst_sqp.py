@@ -39,7 +39,7 @@ import casadi as ca
 import numpy as np
 
 from . import bezier
-from .compiled import compile_function
+from .compiled import Buffered, compile_function
 from .momentum import row_groups
 from .quiet import stdout_silenced
 from .robots import Robot
@@ -89,35 +89,6 @@ class SqpSolve:
     seconds: float
 
 
-class _Buffered:
-    """A CasADi function evaluated in place: write ``args[i][:]``, call, read ``res[j]``
-    (flat, column-major)."""
-
-    def __init__(self, f: ca.Function, quiet_first: bool = False):
-        self.quiet = quiet_first  # its first evaluation's prints silenced
-        self.buffer, self._eval = f.buffer()
-        self.args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
-        self.res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
-        for i, a in enumerate(self.args):
-            self.buffer.set_arg(i, memoryview(a))
-        for i, r in enumerate(self.res):
-            self.buffer.set_res(i, memoryview(r))
-
-    def __call__(self):
-        if self.quiet:
-            self.quiet = False
-            with stdout_silenced():
-                self._eval()
-        else:
-            self._eval()
-        return self.res
-
-    @property
-    def failed(self) -> bool:
-        """The last evaluation's return code was not 0 (a QP solver's failure)."""
-        return self.buffer.ret() != 0
-
-
 def sample_functions(sym) -> tuple[ca.Function, ca.Function]:
     """One sample's (values, values and Jacobian) as functions of (a, B_k, par): a = (a3,
     a4); B_k the Bernstein weights of the 8 control points for position, velocity and
@@ -152,7 +123,7 @@ class SqpProblem:
         shared = [0, 2]  # a and par are the same at every sample
 
         def mapped(f, count):
-            return _Buffered(compile_function(f.map(f"{f.name()}_{count}", "serial", count,
+            return Buffered(compile_function(f.map(f"{f.name()}_{count}", "serial", count,
                                                     shared, []), with_jacobian=False))
 
         self.v_all = mapped(values, n + 1)
@@ -176,15 +147,15 @@ class SqpProblem:
         self.gz_mean = self.gz.mean(0)
         chain = robot.limbs[limb]
         self.lower, self.upper = chain.lower + LIMIT_MARGIN, chain.upper - LIMIT_MARGIN
-        self._qp: dict[int, _Buffered] = {}  # by the number of rows
+        self._qp: dict[int, Buffered] = {}  # by the number of rows
 
-    def qp(self, rows: int, fresh: bool = False) -> _Buffered:
+    def qp(self, rows: int, fresh: bool = False) -> Buffered:
         """The QP of ``rows`` rows. qpOASES hot-starts every call from its memory's last QP,
         which is fast within a solve; from a very different one (another solve's) it can
         fail (return code 1): then ``fresh`` builds a new one, which starts cold."""
         if fresh or rows not in self._qp:
             with stdout_silenced():  # qpOASES' banner, printed from C++ at its set-up
-                self._qp[rows] = _Buffered(ca.conic(
+                self._qp[rows] = Buffered(ca.conic(
                     "lrst_sqp_qp", "qpoases", {"h": ca.Sparsity.dense(11, 11),
                                                "a": ca.Sparsity.dense(rows, 11)},
                     QP_OPTIONS), quiet_first=True)

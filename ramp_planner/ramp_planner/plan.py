@@ -35,6 +35,7 @@ from .methods import METHODS, check_method  # noqa: F401 - plan.METHODS: the nod
 from .footholds import FootholdError, find_foothold
 from .ground import follow_ground, stance_on
 from .clearance import clear_baseline
+from .limbs_ik import limbs_ik_world
 from .lrst import LrstWeights, check_footholds, lrst_swing, n_samples
 from .robots import Robot
 from .swing import baseline_swing
@@ -214,7 +215,7 @@ class PhasePlanner:
         """q with every limb in ``targets`` moved by IK onto its world task target; None (the
         plan cut short) if a limb cannot reach its target."""
         try:
-            phis = kinematics.limbs_ik_world(self.robot, q, targets)
+            phis = limbs_ik_world(self.robot, q, targets)
         except kinematics.IKError as exc:
             self._cut_short(exc)
             return None
@@ -454,13 +455,7 @@ class PhasePlanner:
             if k == n:  # the final pose: the next phase records it
                 break
             xdot_b = np.concatenate([dp * ds, rot @ dw * ds])[robot.rows]
-            kin = distribution.LimbKinematics(robot, q, self.data)
-            pinv = distribution.undamped_inverse_batch(kin.jm_all)  # every limb's J^+ in one call
-            if pinv is None:  # near a singularity: the damped SVD route
-                pinv, _ = distribution.damped_pinv_batch(kin.jm_all)
-            joint = -pinv @ (kin.jb_all @ xdot_b)[:, :, None]
-            vel = {name: joint[i, :, 0] for i, name in enumerate(robot.limb_names)}
-            self._record(q, xdot_b, vel)
+            self._record(q, xdot_b, distribution.still_grippers(robot, q, xdot_b, self.data))
             self.t += duration / n
         self.phases.append(PhaseSpan("base", t0, self.t))
         return True
