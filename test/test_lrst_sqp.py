@@ -113,9 +113,10 @@ def test_a_warm_start_is_the_swing_re_expressed_for_its_new_ends():
 
 @pytest.mark.parametrize("ground", ["flat", "rough"])
 def test_a_crawl_warm_starts_every_later_swing_at_ipopts_optimum(hubrobo, ground, monkeypatch):
-    """Two crawl cycles: the first cycle's swings are IPOPT's (cold, from the lab's guess);
-    every later one starts from its limb's last optimum, is solved by the SQP, and ends at
-    the optimum IPOPT finds for it cold, within 1e-4."""
+    """Three crawl cycles: the first cycle's swings are IPOPT's (cold, from the lab's
+    guess); every later one starts from its limb's last optimum (from the third cycle on,
+    with the SQP's multipliers), is solved by the SQP, and ends at the optimum IPOPT finds
+    for it cold, within 1e-4."""
     from ramp_planner import plan
     terrain = None if ground == "flat" else load_terrain(ROUGH)
     calls = []
@@ -129,13 +130,14 @@ def test_a_crawl_warm_starts_every_later_swing_at_ipopts_optimum(hubrobo, ground
     monkeypatch.setattr(plan, "lrst_swing", recorded)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no baseline fallback
-        planned = plan.plan_crawl(hubrobo, CrawlGait(), "ramp", 0.5, cycles=2, terrain=terrain)
+        planned = plan.plan_crawl(hubrobo, CrawlGait(), "ramp", 0.5, cycles=3, terrain=terrain)
     assert planned.diagnostics.verdict.value == "ok"
     legs = len(hubrobo.limb_names)
-    assert len(calls) == 2 * legs
+    assert len(calls) == 3 * legs
     for args, kwargs, result in calls[:legs]:
         assert kwargs["warm"] is None and result.solver == "ipopt"
-    for args, kwargs, result in calls[legs:]:
+    for k, (args, kwargs, result) in enumerate(calls[legs:]):
         assert kwargs["warm"] is not None and result.solver == "sqp", result.status
+        assert (kwargs["warm"].multipliers is not None) == (k >= legs)
         cold = original(*args, **{**kwargs, "warm": None})
         assert result.cost == pytest.approx(cold.cost, rel=1e-4)

@@ -52,10 +52,14 @@ def pids_from(path):
 
 def test_stop_escalates_and_takes_the_whole_group(tmp_path):
     group = ProcessGroup(tmp_path / "logs")
-    polite = group.start("polite", [sys.executable, "-c", "import time; time.sleep(600)"])
+    # polite says when it is up: a SIGINT during a loaded machine's interpreter start-up
+    # may outlast the grace
+    polite = group.start("polite", [sys.executable, "-c", "import sys, time; open(sys.argv[1], "
+                                    "'w').write('up'); time.sleep(600)", str(tmp_path / "up")])
     group.start("stubborn", [sys.executable, "-c", STUBBORN, str(tmp_path / "pids")])
     child, grand = pids_from(tmp_path / "pids")
-    codes = group.stop(grace=1.0)
+    assert wait_for(lambda: (tmp_path / "up").exists())
+    codes = group.stop(grace=2.0)
     assert codes["polite"] == -signal.SIGINT  # a KeyboardInterrupt ends a plain Python child
     assert codes["stubborn"] == -signal.SIGTERM
     assert wait_for(lambda: gone(child) and gone(grand) and gone(polite.pid))

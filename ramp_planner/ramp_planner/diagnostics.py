@@ -116,7 +116,8 @@ def support_drift(robot: Robot, t: np.ndarray, commands: list[GripperCommand],
 
 
 @per_robot
-def _state_map(robot: Robot) -> ChunkedMap:
+def state_map(robot: Robot) -> ChunkedMap:
+    """The robot's compiled plan_states, built on first use."""
     return ChunkedMap(WholeBody(robot).state_function())
 
 
@@ -130,7 +131,7 @@ def plan_states(robot: Robot, q: np.ndarray, v: np.ndarray
     n, n_l = len(q), len(robot.limb_names)
     if n == 0:
         return np.zeros((0, robot.nb)), np.zeros((0, n_l, 3)), np.zeros((0, n_l, 3, 3))
-    mom, tasks, jm = _state_map(robot)(np.asarray(q, float), np.asarray(v, float))
+    mom, tasks, jm = state_map(robot)(np.asarray(q, float), np.asarray(v, float))
     return (mom, tasks.reshape(n, n_l, 3),
             jm.reshape(n, 3, n_l, 3).transpose(0, 2, 3, 1))
 

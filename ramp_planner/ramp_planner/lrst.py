@@ -44,7 +44,8 @@ from .cache import per_robot
 from .clearance import clear_baseline, clearances, floor_rows
 from .robots import Robot
 from .swing import BezierSwing, ViaPointSwing, baseline_swing, check_swing_inputs
-from .compiled import compile_function
+from .compiled import Buffered, compile_function
+from .lrst_sqp import Multipliers, SqpProblem
 from .momentum import row_groups
 from .symbolic import SymbolicLimb, base_pose, rest_mass_moment
 
@@ -112,18 +113,22 @@ class LrstWarmStart:
     """A solved swing, re-expressible for another start and goal: a3 relative to the start
     and a4 relative to the goal in the swing's frame (_swing_frame), s* and the epigraph
     variables. A periodic gait repeats each limb's swing relative to the base, so the limb's
-    last optimum is where its next solve starts (the SQP's warm start)."""
+    last optimum is where its next solve starts (the SQP's warm start), with the SQP's
+    multipliers where the SQP found it (IPOPT's, in the SQP's Gauss-Newton model, started a
+    rough swing on which the SQP then stalled)."""
 
     a3: tuple[float, float, float]
     a4: tuple[float, float, float]
     s_star: float
     epigraph: tuple[float, float, float, float]
+    multipliers: Multipliers | None = None  # the SQP's, per sample (its N)
 
     @classmethod
-    def of(cls, x: np.ndarray, start, goal, normal) -> "LrstWarmStart":
+    def of(cls, x: np.ndarray, start, goal, normal,
+           multipliers: Multipliers | None = None) -> "LrstWarmStart":
         frame = _swing_frame(start, goal, normal)
         return cls(tuple(frame @ (x[:3] - start)), tuple(frame @ (x[3:6] - goal)),
-                   float(x[6]), tuple(float(v) for v in x[7:11]))
+                   float(x[6]), tuple(float(v) for v in x[7:11]), multipliers)
 
     def x0(self, start, goal, normal) -> np.ndarray:
         frame = _swing_frame(start, goal, normal)
@@ -251,11 +256,12 @@ class LrstProblem:
         self.profile = ca.Function("profile", [x, p], [ldot, phi, c, z])
         self.last_stats: list[dict] = []  # IPOPT's stats of each solve of the last call
         self._sqp = None  # lrst_sqp.SqpProblem, built on its first use
+        # every sample at once, in place (score_swing): the base pose and the rest shared
+        self.samples = Buffered(fast.map("lrst_samples", "serial", n + 1, [3, 4, 5], []))
 
     def sqp(self):
         """The SQP of the same problem (lrst_sqp.SqpProblem, on the same IK branch)."""
         if self._sqp is None:
-            from .lrst_sqp import SqpProblem
             self._sqp = SqpProblem(self.robot, self.limb, self.n, self.sym)
         return self._sqp
 
@@ -329,13 +335,14 @@ class LrstProblem:
         for kind, x_start in starts:
             fast = self.sqp().solve(cold_start() if x_start is None else x_start, start,
                                     goal, height, sqp_par, weights.vector(),
-                                    p[-(self.n + 1):], planar)
+                                    p[-(self.n + 1):], planar,
+                                    multipliers=warm.multipliers if kind == "warm" else None)
             if fast.success:
                 self.last_stats = []
                 stats = {"success": True, "iter_count": fast.iterations, "solver": "sqp",
                          "return_status": f"SQP {fast.status}"
                                           + (" from the warm start" if kind == "warm" else ""),
-                         "x": fast.x}
+                         "x": fast.x, "multipliers": fast.multipliers}
                 return fast.x[:3], fast.x[3:6], stats, time.perf_counter() - tic
             fast_status = f"{kind}: {fast.status}" if warm is not None else fast.status
         sol = self.relaxed(x0=cold_start(), p=p, lbx=lbx, ubx=ubx, lbg=self.lbg_relaxed,
@@ -383,11 +390,10 @@ def score_swing(robot: Robot, q: np.ndarray, limb: str, swing, height: float,
     x, xd, xdd = (swing.sample(t, k) for k in (0, 1, 2))
     problem = lrst_problem(robot, limb, n)
     rot, pos = base_pose(robot, q)
-    rest = rest_mass_moment(robot, q, limb)
-    fmap = problem.sample.map(n + 1)
-    ldot, phi, c = (np.array(v) for v in fmap(x.T, xd.T, xdd.T, np.tile(rot, (1, n + 1)),
-                                              np.tile(pos[:, None], (1, n + 1)),
-                                              np.tile(rest[:, None], (1, n + 1))))
+    f = problem.samples
+    for arg, value in zip(f.args, (x, xd, xdd, rot.T, pos, rest_mass_moment(robot, q, limb))):
+        arg[:] = value.reshape(-1)  # (row-major samples x 3 is column-major 3 x samples)
+    ldot, phi, c = (r.reshape(n + 1, -1).T.copy() for r in f())
     lin, ang = row_groups(robot)
     z = (x - x[0]) @ robot.surface_normal
     terms = {"max_dl_lin": float(np.sqrt((ldot[lin] ** 2).sum(0)).max()),
@@ -455,7 +461,8 @@ def lrst_swing(robot: Robot, q: np.ndarray, limb: str, goal, height: float, peri
             status += " (rejected: NaN or joint limit)"
             break
         done = LrstResult(curve, True, status, elapsed, iters, score["cost"], stats["solver"],
-                          LrstWarmStart.of(stats["x"], start, goal, normal))
+                          LrstWarmStart.of(stats["x"], start, goal, normal,
+                                           stats.get("multipliers")))
         if terrain is None:
             return done
         path = curve.sample(times)

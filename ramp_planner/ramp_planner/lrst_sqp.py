@@ -24,7 +24,9 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
   swings);
 - one small dense QP per iteration (qpOASES through CasADi's conic interface, hot-started
   from the previous QP, built anew where that fails), and a nonmonotone l1-merit line
-  search, so that the Maratos effect does not stall the tail.
+  search, so that the Maratos effect does not stall the tail;
+- a warm start (lrst.LrstWarmStart) carries the multipliers of the SQP solve it came from:
+  the first Hessian is then the converged one, and a repeated swing takes one iteration.
 
 A solve that does not converge, or ends with a row violated at any sample, says so (its
 ``status``): lrst.LrstProblem.solve then solves with IPOPT.
@@ -34,6 +36,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -65,6 +68,11 @@ LIMIT_MARGIN = 1e-6  # rad, LrstProblem's: the same bounds
 REACH_MARGIN = 1e-4
 
 
+# the bounds of x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean)
+_LBX = np.concatenate((np.full(6, -np.inf), [0.0], np.zeros(4)))
+_UBX = np.concatenate((np.full(6, np.inf), [1.0], np.full(4, np.inf)))
+
+
 class Kind(IntEnum):
     """The per-sample rows, each of the form g <= 0 (SqpProblem.rows)."""
 
@@ -77,16 +85,27 @@ class Kind(IntEnum):
     FLOOR = 11
 
 
+class Multipliers(NamedTuple):
+    """The multipliers the Hessian needs (SqpProblem._hessian): of each sample's linear and
+    angular momentum rows (N+1 each), and lam_z, z(s*)'s curvature weight (its rows' and
+    the two e_max rows' net). A solve's last ones start the next solve of a warm start."""
+
+    lin: np.ndarray
+    ang: np.ndarray
+    z: float
+
+
 @dataclass
 class SqpSolve:
     """One SQP solve: x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean); success if it converged
-    with every sample's rows inside their bounds."""
+    with every sample's rows inside their bounds; its last multipliers."""
 
     x: np.ndarray
     success: bool
     status: str
     iterations: int
     seconds: float
+    multipliers: Multipliers | None = None
 
 
 def sample_functions(sym) -> tuple[ca.Function, ca.Function]:
@@ -194,12 +213,15 @@ class SqpProblem:
 
     def solve(self, x0: np.ndarray, start, goal, height: float, par: np.ndarray,
               weights: np.ndarray, floor: np.ndarray, fixed_angle: bool,
-              trace: list | None = None) -> SqpSolve:
+              trace: list | None = None, multipliers: Multipliers | None = None
+              ) -> SqpSolve:
         """From x0 (LrstProblem's layout), the planar gripper's angle fixed if
         ``fixed_angle``; ``par`` = (start, goal, T, R_b column-major, p_b, rest) as
         sample_functions takes it (LrstProblem.solve cuts it from its own parameters);
         ``floor`` the N+1 floors of LrstProblem.params. ``trace`` (a list) gets each
-        iteration's (cost, worst row, line-search step, move, working samples)."""
+        iteration's (cost, worst row, line-search step, move, working samples).
+        ``multipliers``: where the solve starts from another's optimum (a warm start), that
+        solve's (or IPOPT's); else each momentum group's weight on its largest row."""
         tic = time.perf_counter()
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
         self.v_all.args[2][:] = par
@@ -207,23 +229,22 @@ class SqpProblem:
             buffered.args[2][:] = par
         ctrl_fixed = np.array([start, start, start, 0 * start, 0 * start, goal, goal, goal])
         z0 = (self.basis[:, :, 0] @ ctrl_fixed - start) @ self.normal
-        lbx = np.r_[np.full(6, -np.inf), 0.0, np.zeros(4)]
-        ubx = np.r_[np.full(6, np.inf), 1.0, np.full(4, np.inf)]
+        lbx, ubx = _LBX.copy(), _UBX.copy()
         x = np.array(x0, dtype=float)
         if fixed_angle:  # the planar gripper keeps its ends' angle (LrstProblem's)
             lbx[[2, 5]] = ubx[[2, 5]] = x[[2, 5]]
-        gf = np.r_[np.zeros(7), weights]
-        n1, nout = self.n + 1, self.nout
+        gf = np.concatenate((np.zeros(7), weights))
+        n1, nout, normal = self.n + 1, self.nout, self.normal
 
         def z_star(x):
             """z(s*), its s*-derivatives 1 and 2, its a-gradient and that of dz/ds*."""
             ctrl = ctrl_fixed.copy()
             ctrl[3], ctrl[4] = x[:3], x[3:6]
-            zn = ctrl @ self.normal
+            zn = ctrl @ normal
             b = (self.bernstein_poly @ np.power(x[6], np.arange(8))).reshape(3, 8)
             return (float(b[0] @ zn - start @ self.normal), float(b[1] @ zn),
-                    float(b[2] @ zn), np.r_[b[0][3] * self.normal, b[0][4] * self.normal],
-                    np.r_[b[1][3] * self.normal, b[1][4] * self.normal])
+                    float(b[2] @ zn), np.concatenate((b[0, 3] * normal, b[0, 4] * normal)),
+                    np.concatenate((b[1, 3] * normal, b[1, 4] * normal)))
 
         def evaluate(x):
             """(rows at every sample (12 x N+1), the four height rows, z(s*)'s terms)."""
@@ -242,13 +263,16 @@ class SqpProblem:
         g, heights, zs = evaluate(x)
         if not np.all(np.isfinite(g)):
             return SqpSolve(x, False, "not finite at the start", 0, time.perf_counter() - tic)
-        lam_lin, lam_ang = np.zeros(n1), np.zeros(n1)
-        # first multipliers: each group's weight on its largest row (the epigraph's KKT)
-        for lam, kind, t, wk in ((lam_lin, Kind.LIN, x[7], gf[7]),
-                                 (lam_ang, Kind.ANG, x[8], gf[8])):
-            if t > 0:
-                lam[int(np.argmax(g[kind]))] = wk / (2 * t)
-        lam_z = 0.0
+        if multipliers is not None and len(multipliers.lin) == n1:
+            lam_lin, lam_ang = np.array(multipliers.lin), np.array(multipliers.ang)
+            lam_z = float(multipliers.z)
+        else:
+            lam_lin, lam_ang, lam_z = np.zeros(n1), np.zeros(n1), 0.0
+            # each group's weight on its largest row (the epigraph's KKT)
+            for lam, kind, t, wk in ((lam_lin, Kind.LIN, x[7], gf[7]),
+                                     (lam_ang, Kind.ANG, x[8], gf[8])):
+                if t > 0:
+                    lam[int(np.argmax(g[kind]))] = wk / (2 * t)
         mu, merits = 0.0, []
         for it in range(MAX_ITER):
             mask = self.select(g, x)
@@ -261,7 +285,7 @@ class SqpProblem:
                 return SqpSolve(x, False, f"working set of {samples.size} samples and {m} "
                                 f"rows beyond the slots", it, time.perf_counter() - tic)
             vj = self.vj[count]
-            pad = np.r_[samples, np.full(count - samples.size, samples[-1])]
+            pad = np.concatenate((samples, np.full(count - samples.size, samples[-1])))
             vj.args[0][:] = x[:6]
             vj.args[1][:] = self.basis[pad].transpose(0, 2, 1).reshape(-1)
             out_flat, jac_flat = vj()
@@ -313,7 +337,8 @@ class SqpProblem:
             if trace is not None:
                 trace.append((float(gf @ x), worst, step, moved, int(samples.size)))
             if moved < STEP_TOL and worst <= FEAS_TOL:
-                return SqpSolve(x, True, "converged", it + 1, time.perf_counter() - tic)
+                return SqpSolve(x, True, "converged", it + 1, time.perf_counter() - tic,
+                                Multipliers(lam_lin.copy(), lam_ang.copy(), lam_z))
         return SqpSolve(x, False, f"no convergence in {MAX_ITER} iterations", MAX_ITER,
                         time.perf_counter() - tic)
 

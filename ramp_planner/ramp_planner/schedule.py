@@ -22,8 +22,10 @@ import pinocchio as pin
 from . import kinematics
 from .commands import GripperCommand
 from .gait import CrawlGait, SingleStep, unit_direction
+from .limbs_ik import limbs_ik
 from .lrst import LrstWeights, lrst_problem, n_samples
-from .diagnostics import PlanVerdict
+from .md_compiled import md_tick_compiled
+from .diagnostics import PlanVerdict, state_map
 from .ground import follow_ground
 from .plan import Plan, PhasePlanner
 from .robots import Robot
@@ -124,12 +126,16 @@ class Schedule:
 
     def prepare(self) -> None:
         """Build (or load from the disk cache) the LRST problem of every limb the gait swings,
-        and its SQP (the warm starts' solver). The first build on a machine compiles C,
-        seconds a limb: better before the first phase than in the middle of the gait, with
-        the robot waiting for its next plan."""
+        and its SQP (the warm starts' solver), and the robot's compiled tick functions (IK,
+        MD, diagnostics). The first build on a machine compiles C, seconds a limb: better
+        before the first phase than in the middle of the gait, with the robot waiting for
+        its next plan."""
         limbs = self.gait.order if isinstance(self.gait, CrawlGait) else (self.gait.limb,)
         for limb in limbs:
             lrst_problem(self.robot, limb, n_samples(self.gait.curve_period)).sqp()
+        limbs_ik(self.robot)
+        md_tick_compiled(self.robot)
+        state_map(self.robot)
 
     @property
     def done(self) -> bool:

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import kinematics
+from .cache import per_robot
 from .robots import Robot
 
 
@@ -37,11 +38,18 @@ def _joint_axis(robot: Robot, joint_id: int) -> np.ndarray:
     return axis / np.linalg.norm(axis)
 
 
+@per_robot
+def _scratch_data(robot: Robot) -> pin.Data:
+    """A Pinocchio data for this module's one-off passes (creating one costs more than the
+    pass; the planner is single-threaded)."""
+    return robot.new_data()
+
+
 def rest_mass_moment(robot: Robot, q: np.ndarray, limb: str) -> np.ndarray:
     """sum m_i c_i (world) over every body NOT in ``limb`` at configuration q: the part of
     the system CoM that stays put while only that limb moves."""
     q = robot.check_configuration(q)
-    data = robot.new_data()
+    data = _scratch_data(robot)
     pin.forwardKinematics(robot.model, data, q)
     total = np.zeros(3)
     limb_ids = set(robot.limbs[limb].joint_ids)

@@ -221,10 +221,11 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
 WARM_RADIUS_M = 1e-3
 
 
-def warm_vs_bobyqa(hub, gait, weights) -> float:
-    """The second crawl cycle's lh swing (flat), started from the first cycle's optimum
-    re-expressed for it (lrst.LrstWarmStart), by the SQP and by BOBYQA from that same point;
-    BOBYQA's speed over the SQP's."""
+def warm_vs_bobyqa(hub, gait, weights) -> tuple[float, float]:
+    """The lh swing of the second crawl cycle (flat), started from the first cycle's
+    optimum (IPOPT's) re-expressed for it (lrst.LrstWarmStart), and of the third, started
+    from the second's (the SQP's, with its multipliers: the steady state of a gait), each by
+    the SQP and by BOBYQA from that same point; BOBYQA's speed over the SQP's, of both."""
     calls = []
     original = plan.lrst_swing
 
@@ -237,10 +238,15 @@ def warm_vs_bobyqa(hub, gait, weights) -> float:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, cycles=2)
+            plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, cycles=3)
     finally:
         plan.lrst_swing = original
-    args, kwargs, _ = next(c for c in calls[len(hub.limb_names):] if c[0][2] == "lh")
+    lh = [c for c in calls if c[0][2] == "lh"]
+    return tuple(_warm_swing(lh[cycle - 1], weights, cycle) for cycle in (2, 3))
+
+
+def _warm_swing(call, weights, cycle: int) -> float:
+    args, kwargs, _ = call
     robot, q, limb, goal, height, period = args[:6]
     start, warm = kwargs["start"], kwargs["warm"]
     times, res = [], None
@@ -255,11 +261,12 @@ def warm_vs_bobyqa(hub, gait, weights) -> float:
     bob = lrst.score_swing(robot, q, limb, lrst.BezierSwing(
         bezier.lrst_control_points(start, goal, run.x[:3], run.x[3:]), period), height, weights)
     moved = np.abs(np.r_[res.swing.points[3], res.swing.points[4]] - x_warm[:6]).max()
-    print(f"  warm start (the second cycle's lh from the first's optimum): SQP "
+    origin = "the first's optimum (IPOPT)" if cycle == 2 else "the second's (SQP)"
+    print(f"  warm start (cycle {cycle}'s lh from {origin}): SQP "
           f"{t_sqp * 1e3:.2f} ms, {res.iterations} iteration(s), cost {res.cost:.6f}, moved "
           f"{moved * 1e3:.3f} mm ({res.solver}: {res.status}); BOBYQA from the same point, "
           f"initial radius {WARM_RADIUS_M * 1e3:g} mm: {run.evaluations} evaluations, "
-          f"{run.seconds * 1e3:.2f} ms, cost {bob['cost']:.6f}")
+          f"{run.seconds * 1e3:.2f} ms, cost {bob['cost']:.6f}: {run.seconds / t_sqp:.2f}x")
     return run.seconds / t_sqp
 
 
@@ -334,7 +341,7 @@ def run() -> dict:
     speedup, ratio, bound, t_bob = bobyqa_vs_lrst(hub, q, "lh", start, goal, gait.step_height,
                                                   gait.curve_period, lrst.LrstWeights())
     t_sqp, sqp_converged = sqp_vs_ipopt(hub, gait)
-    warm_speedup = warm_vs_bobyqa(hub, gait, lrst.LrstWeights())
+    warm_first, warm_speedup = warm_vs_bobyqa(hub, gait, lrst.LrstWeights())
     tick = md_tick_us(hub)
     print(f"MD tick (HubRobo, 1 swing + 3 support legs): {tick:.1f} us")
     with warnings.catch_warnings():
@@ -380,6 +387,7 @@ def run() -> dict:
             "lrst_speedup_bound_ipopt": bound,
             "lrst_sqp_speedup_vs_bobyqa": t_bob / t_sqp, "lrst_sqp_converged": sqp_converged,
             "lrst_warm_speedup_vs_bobyqa": warm_speedup,
+            "lrst_warm_speedup_vs_bobyqa_cycle2": warm_first,
             "lrst_solve_ms_median": statistics.median(solves) * 1e3, "md_tick_us": tick,
             "plan_cycle_ms": cycle * 1e3, "plan_cycle_ms_rough": rough_cycle * 1e3,
             "plan_cycle_ms_warm": warm_cycle * 1e3, "plan_cycle_ms_warm_rough": warm_rough * 1e3}
