@@ -19,7 +19,10 @@ from pathlib import Path
 _PR_SET_PDEATHSIG = 1
 
 
-def _die_with_parent() -> None:  # runs in the child between fork and exec
+def _child_setup() -> None:  # runs in the child between fork and exec
+    # SIGINT as in a foreground shell: a background job (`make paper &`) inherits it
+    # ignored, and a child would then never hear stop()'s polite first signal
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
@@ -56,7 +59,7 @@ class ProcessGroup:
         try:
             process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
                                        stdin=subprocess.DEVNULL, env=env,
-                                       start_new_session=True, preexec_fn=_die_with_parent)
+                                       start_new_session=True, preexec_fn=_child_setup)
         finally:
             log.close()  # the child holds its own descriptor
         child = Child(name, list(argv), process, log_path)
