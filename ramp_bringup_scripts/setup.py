@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/scenarios", glob("scenarios/*.yaml")),
+        ("share/" + package_name + "/layouts", glob("layouts/*.json")),
         # `ros2 run` looks only in <prefix>/lib/<package>; pip puts console scripts in bin/.
         ("lib/" + package_name, glob("scripts/*")),
     ],

@@ -251,3 +251,52 @@ def test_hubrobo_pmd_reaches_its_goal_under_cpu_load_on_every_core(tmp_path):
     kinds = [e["kind"] for e in events]
     assert summary["outcome"] == "success", [e for e in events if e["kind"] != "phase_start"]
     assert not {"detached", "hold", "error"} & set(kinds)
+
+
+def test_the_bag_carries_transforms_of_the_simulated_robot(run_dir, dual_arm):
+    """rosbags decodes every /tf and /tf_static message; chained from world, the transforms
+    put each gripper where Pinocchio's forward kinematics of the joint states and odom of
+    the same stamp puts it, to 1e-6 m; the robot's Foxglove layout names only topics the
+    bag has."""
+    from ramp_bringup_scripts.foxglove import layout, layout_topics
+    msgs = read(run_dir / "bag")
+    static = [m for t, _, m in msgs if t == "/tf_static"]
+    moving = [m for t, _, m in msgs if t == "/tf"]
+    joints = [m for t, _, m in msgs if t == "/joint_states"]
+    assert len(static) == 1 and len(moving) == len(joints) > 10
+
+    def stamp(header):
+        return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+    odom = {stamp(m.header): m.pose.pose for t, _, m in msgs if t == "/odom"}
+    by_stamp = {stamp(m.header): m for m in joints}
+    fixed = {ts.child_frame_id: ts for ts in static[0].transforms}
+    checked = 0
+    for msg in moving[::max(1, len(moving) // 12)]:
+        when = {stamp(ts.header) for ts in msg.transforms}
+        assert len(when) == 1
+        when = when.pop()
+        js, pose = by_stamp[when], odom[when]
+        q = dual_arm.stance_q()
+        for name, value in zip(js.name, js.position):
+            chain = next(c for c in dual_arm.limbs.values() if name in c.joint_names)
+            q[chain.q_idx[chain.joint_names.index(name)]] = value
+        p, o = pose.position, pose.orientation
+        q = dual_arm.with_base(q, pin.XYZQUATToSE3(np.array([p.x, p.y, p.z, o.x, o.y, o.z,
+                                                             o.w])))
+        edges = {**fixed, **{ts.child_frame_id: ts for ts in msg.transforms}}
+        data = dual_arm.new_data()
+        pin.framesForwardKinematics(dual_arm.model, data, q)
+        for chain in dual_arm.limbs.values():
+            frame, placement = chain.gripper_frame, pin.SE3.Identity()
+            while frame != "world":
+                ts = edges[frame]
+                tr, rot = ts.transform.translation, ts.transform.rotation
+                placement = pin.XYZQUATToSE3(np.array([tr.x, tr.y, tr.z, rot.x, rot.y, rot.z,
+                                                       rot.w])) * placement
+                frame = ts.header.frame_id
+            want = data.oMf[chain.frame_id].translation
+            assert np.abs(placement.translation - want).max() < 1e-6
+        checked += 1
+    assert checked >= 10
+    bag_topics = {t for t, _, _ in msgs}
+    assert layout_topics(layout(dual_arm.description)) <= bag_topics

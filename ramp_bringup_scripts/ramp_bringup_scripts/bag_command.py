@@ -2,6 +2,7 @@
 
     ros2 run ramp_bringup_scripts bag reindex DIR   # a bag whose writer died, made readable
     ros2 run ramp_bringup_scripts bag info DIR      # topics, counts, completeness, damage
+    ros2 run ramp_bringup_scripts bag tf DIR --out NEW  # a copy with /tf and /tf_static
 
 Exit codes: 0 done, 2 no such bag (or it cannot be written), 3 done around damage (what
 could not be read is listed on stderr).
@@ -14,6 +15,7 @@ import sys
 import yaml
 
 from .bag import METADATA, read_bag, reindex
+from .tf_bag import add_transforms
 
 
 def info(directory: str) -> tuple[str, list[str]]:
@@ -37,15 +39,22 @@ def info(directory: str) -> tuple[str, list[str]]:
 def main(args=None) -> int:
     parser = argparse.ArgumentParser(prog="ramp-bag", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="verb", required=True)
+    verbs = {}
     for verb, text in (("reindex", "rewrite a bag whose writer died into a complete one"),
-                       ("info", "what a bag holds, and its damage")):
-        sub.add_parser(verb, help=text).add_argument("bag", help="bag directory")
+                       ("info", "what a bag holds, and its damage"),
+                       ("tf", "write a copy of a bag with /tf and /tf_static added")):
+        verbs[verb] = sub.add_parser(verb, help=text)
+        verbs[verb].add_argument("bag", help="bag directory")
+    verbs["tf"].add_argument("--out", required=True, help="the new bag's directory")
     argv = sys.argv[1:] if args is None else args
     opts, _ = parser.parse_known_args(argv)  # ros2 run may append ROS arguments
     try:
         if opts.verb == "reindex":
             errors = reindex(opts.bag).errors
             print(f"ramp-bag: {opts.bag} reindexed")
+        elif opts.verb == "tf":
+            errors = add_transforms(opts.bag, opts.out).errors
+            print(f"ramp-bag: {opts.out}: {opts.bag} with /tf and /tf_static")
         else:
             text, errors = info(opts.bag)
             print(text)

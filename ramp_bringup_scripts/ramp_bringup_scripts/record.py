@@ -1,7 +1,7 @@
 """record: topics to a rosbag2-compatible MCAP bag, from the serialized messages.
 
     ros2 run ramp_bringup_scripts record --out DIR [--topics T ...] [--robot NAME|YAML]
-        [--ros-args -p use_sim_time:=true]
+        [--no-tf] [--ros-args -p use_sim_time:=true]
 
 Subscribes raw (no decode, no re-encode) to every topic it discovers (or the ones named),
 with a QoS adapted to the publishers' offered profiles, which it stores in the channel
@@ -11,6 +11,11 @@ still read (see bag.py). With ``--robot`` (a built-in's name or a description's 
 subscribes to that robot's topics of DESIGN.md from the start and writes its description into
 the metadata's custom_data (rundata.description_metadata), so that the bag, with the URDF
 on ``/robot_description``, rebuilds the robot without the install that recorded it.
+
+It also writes ``/tf`` and ``/tf_static``, computed from the URDF on ``/robot_description``
+(or ``--robot``'s), ``odom`` and ``joint_states`` as robot_state_publisher would
+(transforms.py), so that Foxglove, Lichtblick and RViz show the robot; not with ``--no-tf``,
+nor where another node publishes ``/tf``.
 """
 from __future__ import annotations
 
@@ -23,7 +28,7 @@ import rclpy
 from ramp_msgs_py import qos
 from ramp_msgs_py.node_process import run_node
 from ramp_msgs_py.qos import qos_to_dict, subscription_for
-from ramp_msgs_py.topics import ROBOT_DESCRIPTION, design_topics
+from ramp_msgs_py.topics import JOINT_STATES, ODOM, ROBOT_DESCRIPTION, design_topics
 from ramp_msgs_py.schemas import message_definition
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -32,6 +37,8 @@ from std_msgs.msg import String
 
 from .bag import BagWriter, TopicInfo
 from .messages import message_class
+from .tf_bag import TfRecorder, tf_topic_info
+from .transforms import TF_TOPIC
 
 # Topics every ROS node carries, recorded only when asked for by name.
 _NOISE = ("/rosout", "/parameter_events")
@@ -42,12 +49,18 @@ class Recorder(Node):
 
     def __init__(self, writer: BagWriter, topics: list[str] | None = None,
                  discovery_period: float = 0.1, expected: dict | None = None,
-                 urdf_xml: str | None = None):
+                 urdf_xml: str | None = None, tf: bool = True):
         super().__init__("ramp_recorder")
         self.writer = writer
         self.urdf_xml = urdf_xml  # the robot's URDF, written at stop if nobody published one
         self.failure = ""  # why it stopped writing (a full disk): run_node exits 1
         self.wanted = {self.resolve_topic_name(t) for t in topics} if topics else None
+        # /tf and /tf_static computed from the robot's own topics (transforms.py), unless
+        # asked not to, not named in --topics, or published by another node
+        self.tf = tf and (self.wanted is None or TF_TOPIC in self.wanted)
+        self.tf_external = False
+        self._tf = TfRecorder(urdf_xml, {self.resolve_topic_name(t): t for t in
+                                         (ROBOT_DESCRIPTION, JOINT_STATES, ODOM)})
         self._recording: dict[str, object] = {}
         self._types: dict[str, str] = {}
         # Topics known in advance (name -> (type, QoS profile)) are subscribed to at once, so
@@ -61,6 +74,9 @@ class Recorder(Node):
         self.discover()
 
     def discover(self) -> None:
+        if self.tf and not self.tf_external and self.get_publishers_info_by_topic(TF_TOPIC):
+            self.tf_external = True  # robot_state_publisher's or a robot's own: theirs
+            self.get_logger().info(f"{TF_TOPIC} has a publisher: not computing transforms")
         for name, types in self.get_topic_names_and_types():
             if name in self._recording:
                 continue
@@ -98,9 +114,18 @@ class Recorder(Node):
                     topic, self._types[topic], [qos_to_dict(p.qos_profile) for p in publishers],
                     str(publishers[0].topic_type_hash) if publishers else ""),
                     message_definition(self._types[topic]))
-            self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+            now = self.get_clock().now().nanoseconds
+            self.writer.write(topic, now, data)
+            if self.tf and not self.tf_external:
+                for tf_topic, tf_data in self._tf.take(topic, data):
+                    self._write_tf(tf_topic, now, tf_data)
         except OSError as exc:
             self._failed(exc)
+
+    def _write_tf(self, topic: str, now: int, data: bytes) -> None:
+        if topic not in self.writer.topics:
+            self.writer.add_topic(tf_topic_info(topic), self._tf.codec.schema)
+        self.writer.write(topic, now, data)
 
     def _flush(self) -> None:
         if not self.writer.closed and not self.failure:
@@ -184,6 +209,8 @@ def main(args=None) -> int:
                         "DESIGN.md topics from the start, its description in the metadata")
     parser.add_argument("--meta", nargs="*", default=[], metavar="KEY=VALUE",
                         help="entries for metadata.yaml's custom_data (the run's identity)")
+    parser.add_argument("--no-tf", action="store_true",
+                        help="do not compute /tf and /tf_static from the robot's topics")
     opts = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     try:
         custom = dict(_key_value(kv) for kv in opts.meta)
@@ -202,8 +229,8 @@ def main(args=None) -> int:
                     for n, (t, p) in design_topics(description.limb_names).items()}
     try:
         urdf = description.urdf_xml if description is not None else None
-        return run_node(lambda: Recorder(writer, opts.topics, expected=expected, urdf_xml=urdf),
-                        "ramp-record", argv)
+        return run_node(lambda: Recorder(writer, opts.topics, expected=expected, urdf_xml=urdf,
+                                         tf=not opts.no_tf), "ramp-record", argv)
     finally:
         if not writer.closed:  # the node was never built (its stop() closes it)
             writer.custom_data["wall_end_ns"] = str(time.time_ns())

@@ -4,8 +4,9 @@
 
 Messages go out serialized, as recorded, with each topic's recorded QoS, at their log times
 scaled by ``--rate``. /clock carries the bag's time (so nodes with ``use_sim_time`` follow
-the replay); the bag's own /clock messages are not republished over it. A truncated or
-corrupt bag is replayed up to the damage, after a clear error on stderr.
+the replay); the bag's own /clock messages are not republished over it. /tf and /tf_static
+go out where tf2_msgs can be imported (a ROS install), else one line says they are skipped.
+A truncated or corrupt bag is replayed up to the damage, after a clear error on stderr.
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from rosgraph_msgs.msg import Clock
 
 from .bag import read_bag
 from .messages import Decoder, message_class
+from .transforms import TF_TYPE
 
 
 class Replayer(Node):
@@ -40,14 +42,18 @@ class Replayer(Node):
         self.errors = contents.errors
         wanted = {self.resolve_topic_name(t) for t in topics} if topics else None
         self.publishers_, classes = {}, {}
+        self.skipped: list[str] = []  # topics of a type this install lacks (no error)
         events = "/" + EVENTS  # under any namespace
         for name, info in contents.topics.items():
             if name == CLOCK or (wanted is not None and name not in wanted):
                 continue
             try:
                 classes[name] = message_class(info.type)
-            except ValueError as exc:  # a damaged schema: the topic cannot be replayed
-                self.errors.append(f"{name}: {exc}, not replayed")
+            except ValueError as exc:
+                if info.type == TF_TYPE:  # tf2_msgs: on a ROS install, not from PyPI
+                    self.skipped.append(name)
+                else:  # a damaged schema: the topic cannot be replayed
+                    self.errors.append(f"{name}: {exc}, not replayed")
                 continue
             profile = qos_from_dict(info.offered_qos_profiles[0] if info.offered_qos_profiles
                                     else {})  # a new profile each: it is changed below
@@ -132,6 +138,10 @@ def main(args=None) -> int:
     status = 0
     try:
         node = Replayer(opts.bag, opts.rate, opts.topics)
+        if node.skipped:
+            print(f"ramp-replay: skipping {', '.join(node.skipped)}: {TF_TYPE} cannot be "
+                  "imported here (tf2_msgs is not installed); a ROS install replays them",
+                  file=sys.stderr)
         for err in node.errors:
             print(f"ramp-replay: {err}", file=sys.stderr)
             status = 3

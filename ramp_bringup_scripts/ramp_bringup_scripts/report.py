@@ -28,8 +28,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
+from ramp_msgs_py.naming import BASE_FRAME  # noqa: E402
+
 from .rundata import RunData, load_run  # noqa: E402
 from .summary import grasp_samples, holding_force, summarize  # noqa: E402
+from .transforms import LinkTree  # noqa: E402
 
 SWING_COLOR, BASE_COLOR = "tab:blue", "hotpink"
 # The paper's Fig. 5 colours, and ours for the constrained distribution.
@@ -93,24 +96,37 @@ def robot_lines(robot, q: np.ndarray, data) -> tuple[list[np.ndarray], np.ndarra
     return limbs, outline
 
 
-def _configurations(robot, run: RunData, times):
-    q0 = robot.stance_q()
-    q_index = {n: int(i) for chain in robot.limbs.values()
-               for n, i in zip(chain.joint_names, chain.q_idx)}
-    cols = [q_index[n] for n in run.joint_names]
-    out = []
-    for t in times:
-        q = np.array(q0)
-        joints, pos, quat = (run.joints.at(t), run.base_position.at(t),
-                             run.base_orientation.at(t))
-        if joints is not None:
-            ok = np.isfinite(joints)
-            q[np.array(cols)[ok]] = joints[ok]
-        if pos is not None and quat is not None:
-            placement = pin.XYZQUATToSE3(np.r_[pos, quat / np.linalg.norm(quat)])
-            q = robot.with_base(q, placement)
-        out.append(q)
-    return out
+class _TfRobot:
+    """The robot drawn from a run's transforms (RunData.tf, what the bag's 3D view shows):
+    each limb's joint frames (its joints' child links) and gripper link, the base outline."""
+
+    def __init__(self, robot, tf):
+        children = LinkTree(robot.urdf_xml).child_of
+        self.limbs = [[children[j] for j in chain.joint_names] + [chain.gripper_frame]
+                      for chain in robot.limbs.values()]
+        self.grippers = [chain.gripper_frame for chain in robot.limbs.values()]
+        self.outline = _base_outline(robot)
+        self.tf = tf
+
+    def _at(self, frame: str, t: float):
+        return self.tf.lookup(frame, int(round(t * 1e9)))
+
+    def lines(self, t: float):
+        """robot_lines at log time t from the transforms; None before they cover the robot."""
+        limbs = [[self._at(link, t) for link in links] for links in self.limbs]
+        base = self._at(BASE_FRAME, t)
+        if base is None or any(p is None for links in limbs for p in links):
+            return None
+        return ([np.array([p.translation for p in links]) for links in limbs],
+                np.array([base.act(np.array([x, y, 0.0])) for x, y in self.outline]))
+
+    def points(self, t: float, frames) -> np.ndarray | None:
+        """World positions of ``frames`` at t (NaN where not covered)."""
+        out = []
+        for frame in frames:
+            p = self._at(frame, t)
+            out.append(p.translation if p is not None else np.full(3, np.nan))
+        return np.array(out)
 
 
 def _points(robot, q: np.ndarray, data) -> np.ndarray:
@@ -130,35 +146,32 @@ def _reach(robot, data) -> tuple[float, float]:
 
 
 def snapshots_plot(run: RunData, path: Path, count: int = 6) -> None:
-    """The robot at ``count`` instants, swing paths (blue) and base path (pink) up to each."""
+    """The robot at ``count`` instants, swing paths (blue) and base path (pink) up to each,
+    drawn from the run's transforms (what its bag's /tf gives a 3D view)."""
     robot = run.robot_model
     data = robot.new_data()
     across, off = _reach(robot, data)
     t_all = run.joints.t
     if t_all.size == 0:
         return
+    drawn_robot = _TfRobot(robot, run.tf)
     instants = np.linspace(t_all[0], t_all[-1], count)
     # gripper paths: every joint-state sample, the grippers that are not grasping then
-    qs = _configurations(robot, run, t_all)
-    grippers = []
-    for q in qs:
-        pin.framesForwardKinematics(robot.model, data, q)
-        grippers.append([data.oMf[chain.frame_id].translation.copy()
-                         for chain in robot.limbs.values()])
-    grippers = np.array(grippers)
+    grippers = np.array([drawn_robot.points(t, drawn_robot.grippers) for t in t_all])
     swinging = np.array([[not run.grasping_at(limb, t) for limb in run.limbs] for t in t_all])
-    base = np.array([robot.base_placement(q).translation for q in qs])
+    base = np.array([drawn_robot.points(t, [BASE_FRAME])[0] for t in t_all])
     planar = robot.root == "planar"
-    shown = _configurations(robot, run, instants)
+    shown = [drawn_robot.lines(t) for t in instants]
     if planar:  # every instant's robot and the paths, with a margin
         drawn = np.vstack([grippers.reshape(-1, 3), base]
-                          + [_points(robot, q, data) for q in shown])
-        low, high = drawn.min(axis=0) - 0.25 * across, drawn.max(axis=0) + 0.25 * across
+                          + [np.vstack(lines[0] + [lines[1]]) for lines in shown if lines])
+        low, high = np.nanmin(drawn, axis=0) - 0.25 * across, \
+            np.nanmax(drawn, axis=0) + 0.25 * across
     fig = plt.figure(figsize=(4.2 * 3, 3.6 * ((count + 2) // 3)))
-    for k, (t, q) in enumerate(zip(instants, shown)):
+    for k, (t, lines) in enumerate(zip(instants, shown)):
         ax = fig.add_subplot((count + 2) // 3, 3, k + 1, **({} if planar else {"projection": "3d"}))
-        upto = t_all <= t + 1e-9
-        limbs, outline = robot_lines(robot, q, data)
+        upto = (t_all <= t + 1e-9) & np.isfinite(base[:, 0])
+        limbs, outline = lines if lines is not None else ([], np.zeros((0, 3)))
         dims = (0, 1) if planar else (0, 1, 2)
         for j in range(len(robot.limbs)):
             sel = upto & swinging[:, j]
@@ -177,7 +190,7 @@ def snapshots_plot(run: RunData, path: Path, count: int = 6) -> None:
             ax.set_ylabel("y [m]")
         else:
             span, top = 1.55 * across, 1.4 * off
-            centre = base[upto][-1]
+            centre = base[upto][-1] if upto.any() else np.nanmean(base, axis=0)
             ax.set_xlim(centre[0] - span, centre[0] + span)
             ax.set_ylim(centre[1] - span, centre[1] + span)
             # the run's terrain under the view (flat: a plate at z = 0), 41 x 41 samples

@@ -29,6 +29,7 @@ from std_msgs.msg import String, UInt8
 
 from .bag import METADATA, REINDEXED, read_bag
 from .messages import Decoder
+from .transforms import TF_TYPE, TfBuffer, TfCodec, synthesised
 
 # custom_data keys of the robot's description (beside ``robot``, its name)
 YAML_KEY, SRDF_KEY = "robot_description_yaml", "robot_description_srdf"
@@ -101,6 +102,9 @@ class RunData:
     description: Description | None = None  # the robot, rebuilt from the bag (bag_description)
     robot_model: object = None  # its ramp_planner.robots.Robot
     terrain: object = None  # its ramp_planner.terrain's, from custom_data ``terrain`` (flat)
+    # the bag's /tf and /tf_static (an older bag's computed as the recorder would), by
+    # their messages' log times (the time axis of every series here)
+    tf: TfBuffer = field(default_factory=TfBuffer)
 
     def grasping_at(self, limb: str, t: float) -> bool:
         s = self.state[limb].at(t)
@@ -154,6 +158,7 @@ def load_run(bag_dir: str | Path) -> RunData:
     per_limb = {k: {limb: raw.per_limb[k].get(limb, []) for limb in limbs}
                 for k in ("force", "moment", "state")}
     first, last = raw.span
+    tf, tf_errors = _transforms(raw)
     return RunData(
         identity=identity, robot=description.name, limbs=limbs,
         force={k: _series(v, 3) for k, v in per_limb["force"].items()},
@@ -162,11 +167,31 @@ def load_run(bag_dir: str | Path) -> RunData:
         base_position=_series(raw.pos, 3), base_orientation=_series(raw.quat, 4),
         joints=_series(rows, len(joint_names)), joint_names=joint_names,
         clock=np.array(raw.clock), log_span=(first or 0.0, last or 0.0),
-        events=raw.events, bag_errors=contents.errors + decode.errors(),
+        events=raw.events, bag_errors=contents.errors + decode.errors() + tf_errors,
         bag_damaged=bool(contents.errors),
         # other recorders do not say; a reindexed bag was not finalised by its writer
         bag_complete=identity.get("complete") != "false" and REINDEXED not in identity,
-        description=description, robot_model=robot, terrain=_terrain(bag_dir, identity))
+        description=description, robot_model=robot, terrain=_terrain(bag_dir, identity),
+        tf=tf)
+
+
+def _transforms(raw: "_Raw") -> tuple[TfBuffer, list[str]]:
+    """The bag's transforms, or (none recorded) those its URDF, odom and joint states give."""
+    tf, codec, failed = TfBuffer(), TfCodec(), 0
+    for static, t_ns, data in raw.tf:
+        try:
+            for _, transform in codec.decode(data):
+                tf.add(transform, t_ns, static)
+        except Exception:  # noqa: BLE001 - bad CDR: mcap_ros2 raises what it meets
+            failed += 1
+    errors = [f"/tf: {failed} message(s) that do not decode as {TF_TYPE}, skipped"] \
+        if failed else []
+    if not tf and raw.urdf is not None:
+        ns = 1_000_000_000
+        odom = [(int(round(t * ns)), p, q) for (t, p), (_, q) in zip(raw.pos, raw.quat)]
+        joints = [(int(round(t * ns)), names, pos) for t, names, pos in raw.joints]
+        tf = synthesised(raw.urdf, odom, joints)
+    return tf, errors
 
 
 def _terrain(bag_dir: Path, identity: dict):
@@ -210,6 +235,7 @@ class _Raw:
     clock: list = field(default_factory=list)
     events: list = field(default_factory=list)
     urdf: str | None = None
+    tf: list = field(default_factory=list)  # (static, log time ns, CDR) of /tf, /tf_static
     span: list = field(default_factory=lambda: [None, None])
 
     def take(self, m, decode: Decoder) -> None:
@@ -229,6 +255,9 @@ class _Raw:
                 self.per_limb["moment"].setdefault(limb, []).append((t, [q.x, q.y, q.z]))
             else:
                 self.per_limb["state"].setdefault(limb, []).append((t, msg.data))
+            return
+        if topic in ("tf", "tf_static"):
+            self.tf.append((topic == "tf_static", m.log_time_ns, m.data))
             return
         if topic not in _FIXED:
             return

@@ -26,6 +26,24 @@ def _split_type(msg_type: str) -> tuple[str, str]:
     raise ValueError(f"not a message type name: {msg_type!r} (expected pkg/msg/Type)")
 
 
+# The .msg texts of types this stack writes without their package installed (the PyPI ROS
+# wheels have no tf2_msgs): tf2_msgs/msg/TFMessage.msg of ros2/geometry2, verbatim. Their
+# dependencies come from the installed packages as usual.
+KNOWN_TEXTS = {"tf2_msgs/msg/TFMessage": "geometry_msgs/TransformStamped[] transforms\n"}
+
+
+def _msg_text(msg_type: str) -> str:
+    """The .msg text of ``pkg/msg/Type``: the installed file, else KNOWN_TEXTS' copy."""
+    pkg, name = _split_type(msg_type)
+    try:
+        return msg_file(msg_type).read_text()
+    except ValueError:
+        known = KNOWN_TEXTS.get(f"{pkg}/msg/{name}")
+        if known is None:
+            raise
+        return known
+
+
 def msg_file(msg_type: str) -> Path:
     """The installed .msg file of ``pkg/msg/Type``."""
     from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
@@ -58,14 +76,14 @@ def field_types(text: str, package: str) -> list[str]:
 def message_definition(msg_type: str) -> str:
     """The full ros2msg schema text of ``pkg/msg/Type`` (e.g. sensor_msgs/msg/JointState)."""
     pkg, name = _split_type(msg_type)
-    root = msg_file(msg_type).read_text()
+    root = _msg_text(msg_type)
     seen, order = {f"{pkg}/msg/{name}"}, []
 
     def visit(text: str, package: str) -> None:
         for dep in field_types(text, package):
             if dep not in seen:
                 seen.add(dep)
-                dep_text = msg_file(dep).read_text()
+                dep_text = _msg_text(dep)
                 order.append((dep, dep_text))
                 visit(dep_text, dep.split("/")[0])
 
