@@ -161,3 +161,23 @@ REPO_LAYOUTS = Path(__file__).resolve().parents[1] / "ramp_bringup_scripts" / "l
 def layouts_dir() -> Path:
     from ament_index_python.packages import get_package_share_directory
     return Path(get_package_share_directory("ramp_bringup_scripts")) / "layouts"
+
+
+def test_replay_says_in_one_line_that_it_skips_the_transforms(tmp_path, hubrobo):
+    """tf2_msgs is not installed here: replay publishes the rest and says so (exit 0)."""
+    import importlib.util
+    import subprocess
+
+    from test_workspace import ros2_run_path
+    run_bag(tmp_path / "in", hubrobo, ticks=3)
+    add_transforms(tmp_path / "in", tmp_path / "out")
+    res = subprocess.run([str(ros2_run_path("ramp_bringup_scripts", "replay")),
+                          str(tmp_path / "out"), "--wait", "0", "--rate", "100"],
+                         capture_output=True, text=True, timeout=60)
+    if importlib.util.find_spec("tf2_msgs") is not None:  # a ROS install: replayed
+        assert res.returncode == 0 and "skipping" not in res.stderr, res.stderr
+        return
+    assert res.returncode == 0, res.stderr
+    lines = [line for line in res.stderr.splitlines() if "skipping" in line]
+    assert len(lines) == 1 and "/tf" in lines[0] and "/tf_static" in lines[0], res.stderr
+    assert "replayed 7 messages" in res.stdout + res.stderr  # the URDF, 3 x (odom, joints)

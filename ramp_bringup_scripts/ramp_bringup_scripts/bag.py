@@ -248,6 +248,13 @@ def _stream_messages(data: bytes, contents: BagContents, name: str):
                                f"({type(exc).__name__}: {exc})")
 
 
+def declare_topics(writer: BagWriter, contents: BagContents) -> None:
+    """Every topic of a bag read (its type, QoS, hash and schema) declared in a new one."""
+    for name, topic in contents.topics.items():
+        writer.add_topic(TopicInfo(name, topic.type, topic.offered_qos_profiles,
+                                   topic.type_description_hash), contents.schemas[topic.type])
+
+
 REINDEXED = "reindexed_from"  # custom_data key of a reindexed bag: its damaged original
 
 
@@ -273,10 +280,7 @@ def reindex(directory: str | os.PathLike) -> BagContents:
     custom[REINDEXED] = damaged
     staging = directory / ".reindex"
     with BagWriter(staging, custom_data=custom, file_name=path.name) as writer:
-        for name, topic in contents.topics.items():
-            writer.add_topic(TopicInfo(name, topic.type, topic.offered_qos_profiles,
-                                       topic.type_description_hash),
-                             contents.schemas[topic.type])
+        declare_topics(writer, contents)
         for m in messages:
             writer.write(m.topic, m.log_time_ns, m.data, m.publish_time_ns)
     os.replace(path, directory / custom[REINDEXED])

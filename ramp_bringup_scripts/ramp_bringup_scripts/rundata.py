@@ -158,7 +158,7 @@ def load_run(bag_dir: str | Path) -> RunData:
     per_limb = {k: {limb: raw.per_limb[k].get(limb, []) for limb in limbs}
                 for k in ("force", "moment", "state")}
     first, last = raw.span
-    tf, tf_errors = _transforms(raw)
+    tf, tf_errors = _transforms(raw, description.urdf_xml)
     return RunData(
         identity=identity, robot=description.name, limbs=limbs,
         force={k: _series(v, 3) for k, v in per_limb["force"].items()},
@@ -175,8 +175,9 @@ def load_run(bag_dir: str | Path) -> RunData:
         tf=tf)
 
 
-def _transforms(raw: "_Raw") -> tuple[TfBuffer, list[str]]:
-    """The bag's transforms, or (none recorded) those its URDF, odom and joint states give."""
+def _transforms(raw: "_Raw", urdf_xml: str) -> tuple[TfBuffer, list[str]]:
+    """The bag's transforms, or (none recorded) those its robot's URDF (the bag's, or the
+    built-in's it names), odom and joint states give."""
     tf, codec, failed = TfBuffer(), TfCodec(), 0
     for static, t_ns, data in raw.tf:
         try:
@@ -186,11 +187,11 @@ def _transforms(raw: "_Raw") -> tuple[TfBuffer, list[str]]:
             failed += 1
     errors = [f"/tf: {failed} message(s) that do not decode as {TF_TYPE}, skipped"] \
         if failed else []
-    if not tf and raw.urdf is not None:
+    if not tf:
         ns = 1_000_000_000
         odom = [(int(round(t * ns)), p, q) for (t, p), (_, q) in zip(raw.pos, raw.quat)]
         joints = [(int(round(t * ns)), names, pos) for t, names, pos in raw.joints]
-        tf = synthesised(raw.urdf, odom, joints)
+        tf = synthesised(urdf_xml, odom, joints)
     return tf, errors
 
 

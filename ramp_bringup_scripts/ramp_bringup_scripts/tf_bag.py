@@ -22,7 +22,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from .bag import METADATA, BagContents, BagWriter, TopicInfo, read_bag
+from .bag import METADATA, BagContents, BagWriter, TopicInfo, declare_topics, read_bag
 from .transforms import TF_STATIC_TOPIC, TF_TOPIC, TF_TYPE, TfCodec, TfSynth
 
 TF_ADDED = "tf_added_from"  # custom_data key of a bag written by ``bag tf``: its source
@@ -127,10 +127,7 @@ def add_transforms(source: str | os.PathLike, out: str | os.PathLike) -> BagCont
     messages = list(messages)
     tf = TfRecorder(None, roles)
     with BagWriter(out, custom_data=custom) as writer:
-        for name, topic in contents.topics.items():
-            writer.add_topic(TopicInfo(name, topic.type, topic.offered_qos_profiles,
-                                       topic.type_description_hash),
-                             contents.schemas[topic.type])
+        declare_topics(writer, contents)
         for m in messages:
             writer.write(m.topic, m.log_time_ns, m.data, m.publish_time_ns)
             for topic, data in tf.take(m.topic, m.data):

@@ -45,8 +45,8 @@ class WholeBody:
         model = robot.model
         self.q = q = ca.SX.sym("q", model.nq)
         rot_b, pos_b, _ = base_pose(robot, q)
-        # the base displacement (world axes) and velocity, all six components; the plane
-        # uses rows (vx, vy, wz) of them
+        # a first-order base displacement (world axes; the plane's rows vx, vy, wz of the
+        # six) and the base velocity
         rows = [int(r) for r in robot.rows]
         d_used = ca.SX.sym("d", robot.nb)
         disp = ca.vertcat(*[d_used[rows.index(i)] if i in rows else 0 for i in range(6)])
@@ -81,16 +81,15 @@ class WholeBody:
                 coms.append(p + r @ ca.DM(inertia.lever))
                 inertias.append(r @ ca.DM(inertia.inertia) @ r.T)
                 omegas.append(omega)
-        # velocities of the CoMs: d/dt along (xdot_b, phidot), the base displacement's rate
-        # being xdot_b
+        # velocities of the CoMs: d/dt along u = (xdot_b, phidot), the base displacement's
+        # rate being xdot_b
         u = ca.vertcat(xdot_b, *phidots)
         coords = ca.vertcat(d_used, *phis)
-        rates = ca.vertcat(xdot_b, *phidots)
         total = float(sum(masses))
         c_g = sum(m * c for m, c in zip(masses, coms)) / total
         lin, ang = ca.SX.zeros(3), ca.SX.zeros(3)
         for m, c, inertia, omega in zip(masses, coms, inertias, omegas):
-            v = ca.jtimes(c, coords, rates)
+            v = ca.jtimes(c, coords, u)
             lin = lin + m * v
             ang = ang + inertia @ omega + m * ca.cross(c - c_g, v)
         h = ca.vertcat(lin, ang)[rows]
