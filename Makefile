@@ -13,7 +13,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 # LRST's compiled CasADi functions are cached inside the venv, not in $HOME.
 export RAMP_CACHE_DIR ?= $(VENV)/cache/ramp_planner
 
-.PHONY: setup demo test bench paper clean
+.PHONY: setup demo test bench paper sweep-demo clean
 
 setup: $(VENV)/.packages-installed
 
@@ -52,6 +52,12 @@ bench: setup
 paper: setup
 	rm -rf runs/paper
 	$(VENV)/lib/ramp_bringup_scripts/paper --out runs/paper
+
+# The alpha x swing-period map of HubRobo on the rough asteroid (a minute or two, offline, one
+# worker per core): runs/sweep-demo/ (results.csv, sweep.json, the heatmaps).
+sweep-demo: setup
+	$(VENV)/lib/ramp_bringup_scripts/sweep --config ramp_bringup_scripts/sweeps/hubrobo_alpha_period.yaml \
+		--out runs/sweep-demo
 
 clean:
 	rm -rf $(VENV) runs $(addsuffix /build,$(PACKAGES))

@@ -13,6 +13,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/scenarios", glob("scenarios/*.yaml")),
         ("share/" + package_name + "/layouts", glob("layouts/*.json")),
+        ("share/" + package_name + "/sweeps", glob("sweeps/*.yaml")),
         # `ros2 run` looks only in <prefix>/lib/<package>; pip puts console scripts in bin/.
         ("lib/" + package_name, glob("scripts/*")),
     ],
@@ -30,6 +31,7 @@ setup(
             "ramp-replay = ramp_bringup_scripts.replay:main",
             "ramp-report = ramp_bringup_scripts.report:main",
             "ramp-run-scenario = ramp_bringup_scripts.run_scenario:main",
+            "ramp-sweep = ramp_bringup_scripts.sweep:main",
         ],
     },
 )

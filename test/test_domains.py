@@ -40,9 +40,11 @@ def test_auto_passes_over_a_busy_domain(occupied):
 
 
 def test_a_second_run_on_the_domain_of_a_running_one_is_refused(tmp_path):
-    """Two scenarios on one ROS_DOMAIN_ID: the second refuses to start, naming the domain and
-    the way out; the first runs on undisturbed to its end."""
+    """Two scenarios on one ROS_DOMAIN_ID: the second refuses to start (the first holds the
+    domain's host-wide lock), naming the domain and the way out; the first runs on
+    undisturbed to its end."""
     domain = domains.pick_free()
+    domains.release(domain)  # for the first run to take
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     run_scenario = str(ros2_run_path("ramp_bringup_scripts", "run_scenario"))
     first = subprocess.Popen([run_scenario, "--scenario", "dual_arm_bl", "--out",
@@ -59,8 +61,32 @@ def test_a_second_run_on_the_domain_of_a_running_one_is_refused(tmp_path):
     finally:
         first.kill()
     assert second.returncode == 2, second.stdout + second.stderr
-    assert f"ROS_DOMAIN_ID {domain} is in use" in second.stderr
+    assert f"ROS_DOMAIN_ID {domain} is held by another run on this host" in second.stderr
     assert "--domain auto" in second.stderr
     assert not (tmp_path / "second").exists()  # nothing was started
     assert first.returncode == 0, out[-3000:]
     assert json.loads((tmp_path / "first" / "summary.json").read_text())["outcome"] == "success"
+
+
+def test_a_domain_another_process_holds_is_passed_over_and_refused():
+    """Two runs starting at once cannot both take a domain: its host-wide lock. One held by
+    another process (even one that shows nothing on DDS yet) is refused and passed over,
+    and is free again once that process is killed."""
+    import signal
+    import sys
+    domain = 150 + os.getpid() % 50
+    holder = subprocess.Popen([sys.executable, "-c",
+                               "import sys, time; from ramp_bringup_scripts import domains; "
+                               f"assert domains.claim({domain}); print('held', flush=True); "
+                               "time.sleep(600)"], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        assert not domains.claim(domain)
+        with pytest.raises(domains.DomainBusy, match="held by another run on this host"):
+            domains.check_free(domain)
+        assert domains.pick_free(start=domain, seconds=0.2) != domain
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait()
+    assert domains.claim(domain)  # the kernel let go of a killed holder's lock
+    domains.release(domain)

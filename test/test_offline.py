@@ -24,12 +24,12 @@ def test_dual_arm_step_is_planned_and_executed(dual_arm):
 
 
 def test_a_plan_cut_short_by_its_verdict_is_executed(hubrobo, capsys):
-    """hubrobo_fmd's plan stops at a joint limit mid-swing: it ends at rest (the simulator,
+    """hubrobo_fmd_flat's plan stops at a joint limit mid-swing: it ends at rest (the simulator,
     like joint_trajectory_controller, refuses a last point that moves), so it is tracked to
     its end, the swing leg held in the air, and the verdict's reason shown."""
     from ramp_bringup_scripts.offline import main
     with pytest.warns(RuntimeWarning, match="flagged joint_limit"):
-        assert main(["--scenario", "hubrobo_fmd"]) == 0
+        assert main(["--scenario", "hubrobo_fmd_flat"]) == 0
     out = capsys.readouterr().out
     assert "verdict joint_limit" in out
     assert "reason: t = 1.04 s: hubrobo limb 'lh': target [-0.0154, 0.1935, -0.0443] needs " \

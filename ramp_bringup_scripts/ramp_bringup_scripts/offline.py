@@ -3,7 +3,8 @@
     python -m ramp_bringup_scripts.offline --scenario hubrobo_pmd [--cycles 1]
         [--swing-coupling alpha|full]
 
-The scenario (a name or a YAML path) names its robot: a built-in or a description's YAML.
+The scenario (a name or a YAML path) names its robot (a built-in or a description's YAML)
+and its terrain, which both the plan and the simulator take.
 
 The paper's own workflow (trajectories and IK computed offline, then tracked by the joint
 controllers): no ROS, no closed loop. It shows what the plan does to the grippers in the
@@ -21,6 +22,12 @@ import time
 import numpy as np
 
 
+def scenario_terrain(scenario):
+    """The scenario's terrain (ramp_planner.terrain), as both nodes take it; None: flat."""
+    from ramp_planner.terrain import load_terrain
+    return load_terrain(scenario.terrain) if scenario.terrain else None
+
+
 def plan_scenario(robot, scenario, cycles: int = 1, swing_coupling: str = "alpha"):
     from ramp_planner.gait import gait_for
     from ramp_planner.plan import plan_crawl, plan_single_step
@@ -28,18 +35,19 @@ def plan_scenario(robot, scenario, cycles: int = 1, swing_coupling: str = "alpha
     gait = gait_for(robot, scenario.planner)
     if isinstance(gait, CrawlGait):
         return plan_crawl(robot, gait, scenario.method, scenario.alpha, cycles=cycles,
-                          swing_coupling=swing_coupling)
+                          swing_coupling=swing_coupling, terrain=scenario_terrain(scenario))
     return plan_single_step(robot, gait, scenario.method, scenario.alpha,
                             swing_coupling=swing_coupling)
 
 
-def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:
-    """Track the plan's joint trajectory and gripper commands in the simulator core; the
-    reactions the grasping grippers feel, detachments, and how far the base went. A plan cut
-    short by its verdict ends at rest like any other; one cut before it moved (a single
-    sample) leaves the joints held where they start."""
+def execute(robot, plan, sim_params, settle: float = 0.5, terrain=None) -> dict:
+    """Track the plan's joint trajectory and gripper commands in the simulator core, on
+    ``terrain`` (None: flat); the reactions the grasping grippers feel, detachments, how far
+    the base went and how far it turned at most. A plan cut short by its verdict ends at
+    rest like any other; one cut before it moved (a single sample) leaves the joints held
+    where they start."""
     from ramp_sim_bridge.simulator import Simulator
-    sim = Simulator(robot, sim_params, q0=plan.q[0])
+    sim = Simulator(robot, sim_params, q0=plan.q[0], terrain=terrain)
     t = plan.t - plan.t[0]
     columns = [list(plan.joint_names).index(n) for n in sim.joint_names]
     if len(t) > 1 and not sim.set_trajectory(sim.joint_names, t[1:],
@@ -49,7 +57,8 @@ def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:
     commands = sorted(c._replace(t=c.t - plan.t[0]) for c in plan.gripper_commands)
     end = t[-1] + settle
     block = max(1, int(round(0.01 / sim.dt)))  # look at the contacts every 10 ms
-    pulls, forces, base0 = [], [], sim.base_pose()[0].copy()
+    pulls, forces, (base0, quat0) = [], [], (v.copy() for v in sim.base_pose())
+    turned = 0.0  # the base's largest rotation from its start (summary.py's attitude)
     # the reaction figure as summary.py's: a bolted limb's F/T sensor, else every gripper
     bolted = robot.description.bolted
     sensed = np.array([limb in bolted or not bolted for limb in sim.limbs])
@@ -59,6 +68,8 @@ def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:
             sim.command_gripper(commands[k].limb, commands[k].grasp)
             k += 1
         sim.step(block)
+        cos_half = min(1.0, abs(float(np.dot(sim.base_pose()[1], quat0))))
+        turned = max(turned, math.degrees(2 * math.acos(cos_half)))
         grasping = np.array([s == 1 for s in sim.states.values()], dtype=bool)
         if grasping.any():
             f = sim.forces[grasping]
@@ -82,7 +93,8 @@ def execute(robot, plan, sim_params, settle: float = 0.5) -> dict:
                            if e.get("kind") == "grasp_failed"],
         "floating": not any(s == 1 for s in sim.states.values()),
         "errors": [e for e in events if e.get("kind") == "error"],
-        "base_attitude_deg": math.degrees(2 * math.acos(min(1.0, abs(float(quat1[3]))))),
+        "base_attitude_deg": math.degrees(2 * math.acos(min(1.0, abs(float(quat1 @ quat0))))),
+        "max_base_attitude_deg": turned,
     }
 
 
@@ -105,7 +117,7 @@ def main(args=None) -> int:
         t0 = time.perf_counter()
         plan = plan_scenario(robot, scenario, opts.cycles, opts.swing_coupling)
         t_plan = time.perf_counter() - t0
-        result = execute(robot, plan, params)
+        result = execute(robot, plan, params, terrain=scenario_terrain(scenario))
     except (ValueError, FileNotFoundError) as exc:
         print(f"ramp-offline: {exc}", file=sys.stderr)
         return 2

@@ -74,6 +74,9 @@ def run_all(names: list[str], out: Path, jobs: int, log=print) -> dict[str, dict
                 # a domain no other run is on (this one's own runs included)
                 name = queue.pop(k)
                 domain = pick_free(exclude={domains.current(), *running.values()})
+                # the run claims it itself (run_scenario's check_free): another process
+                # that takes it in the moment between refuses that run, never shares it
+                domains.release(domain)
                 env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
                 procs.start(name, executable("ramp_bringup_scripts", "run_scenario")
                             + ["--scenario", name, "--out", str(out / name)], env=env)

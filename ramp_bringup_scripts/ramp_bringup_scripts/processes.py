@@ -19,13 +19,23 @@ from pathlib import Path
 _PR_SET_PDEATHSIG = 1
 
 
+# libc's prctl, resolved here: loading a library between fork and exec can deadlock on the
+# loader's lock in a multithreaded parent (a Ray worker)
+_PRCTL = ctypes.CDLL("libc.so.6", use_errno=True).prctl if sys.platform.startswith("linux") \
+    else None
+
+
+def die_with_parent() -> None:
+    """SIGTERM to this process when its parent dies (Linux PR_SET_PDEATHSIG)."""
+    if _PRCTL is not None:
+        _PRCTL(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def _child_setup() -> None:  # runs in the child between fork and exec
     # SIGINT as in a foreground shell: a background job (`make paper &`) inherits it
     # ignored, and a child would then never hear stop()'s polite first signal
     signal.signal(signal.SIGINT, signal.SIG_DFL)
-    if sys.platform.startswith("linux"):
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    die_with_parent()
 
 
 @dataclass

@@ -159,6 +159,9 @@ class Recorder(Node):
         """Finalise the bag (run_node calls it on SIGINT or SIGTERM, the context still up)."""
         self.writer.custom_data["wall_end_ns"] = str(time.time_ns())
         try:
+            if self.tf and not self.tf_external and not self.failure:
+                for topic, data in self._tf.flush():  # the last joint state's
+                    self._write_tf(topic, self.get_clock().now().nanoseconds, data)
             self._write_description()
             self.writer.close()
         except OSError as exc:  # what is on the disk stays; say why the end is missing

@@ -158,8 +158,10 @@ def snapshots_plot(run: RunData, path: Path, count: int = 6) -> None:
     instants = np.linspace(t_all[0], t_all[-1], count)
     # gripper paths: every joint-state sample, the grippers that are not grasping then
     grippers = np.array([drawn_robot.points(t, drawn_robot.grippers) for t in t_all])
-    swinging = np.array([[not run.grasping_at(limb, t) for limb in run.limbs] for t in t_all])
     base = np.array([drawn_robot.points(t, [BASE_FRAME])[0] for t in t_all])
+    if not np.isfinite(base).any():  # transforms that never place the robot: no figure
+        return
+    swinging = np.array([[not run.grasping_at(limb, t) for limb in run.limbs] for t in t_all])
     planar = robot.root == "planar"
     shown = [drawn_robot.lines(t) for t in instants]
     if planar:  # every instant's robot and the paths, with a margin

@@ -21,6 +21,7 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from ramp_msgs_py import events, topics
 from ramp_msgs_py.enums import GripperState
+from ramp_msgs_py.naming import BASE_FRAME
 from ramp_planner.description import (Description, DescriptionError, builtin_names,
                                       load_description)
 from rosgraph_msgs.msg import Clock
@@ -175,6 +176,13 @@ def load_run(bag_dir: str | Path) -> RunData:
         tf=tf)
 
 
+def _reaches_world(tf: TfBuffer, raw: "_Raw") -> bool:
+    """Whether the bag's transforms place the base in the world by its last joint state."""
+    if not tf or not raw.joints:
+        return False
+    return tf.lookup(BASE_FRAME, int(round(raw.joints[-1][0] * 1e9))) is not None
+
+
 def _transforms(raw: "_Raw", urdf_xml: str) -> tuple[TfBuffer, list[str]]:
     """The bag's transforms, or (none recorded) those its robot's URDF (the bag's, or the
     built-in's it names), odom and joint states give."""
@@ -187,7 +195,7 @@ def _transforms(raw: "_Raw", urdf_xml: str) -> tuple[TfBuffer, list[str]]:
             failed += 1
     errors = [f"/tf: {failed} message(s) that do not decode as {TF_TYPE}, skipped"] \
         if failed else []
-    if not tf:
+    if not _reaches_world(tf, raw):  # none, or no odom's (another node's /tf): ours
         ns = 1_000_000_000
         odom = [(int(round(t * ns)), p, q) for (t, p), (_, q) in zip(raw.pos, raw.quat)]
         joints = [(int(round(t * ns)), names, pos) for t, names, pos in raw.joints]

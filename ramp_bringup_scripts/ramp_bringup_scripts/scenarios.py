@@ -51,6 +51,11 @@ def scenario_names() -> list[str]:
 
 def load_scenario(name_or_path: str) -> Scenario:
     """A scenario by name (see scenario_names) or from a YAML path; ValueError if it is bad."""
+    return scenario_from_data(*scenario_data(name_or_path))
+
+
+def scenario_data(name_or_path: str) -> tuple[dict, Path]:
+    """A scenario's YAML mapping, as written, and its path (a sweep varies the mapping)."""
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
         path = scenario_dir() / f"{name_or_path}.yaml"
@@ -61,6 +66,12 @@ def load_scenario(name_or_path: str) -> Scenario:
         data = yaml.safe_load(path.read_text())
     except (OSError, yaml.YAMLError) as exc:
         raise ValueError(f"{path}: cannot read: {exc}") from exc
+    return data, path
+
+
+def scenario_from_data(data, path: Path) -> Scenario:
+    """A scenario from its mapping, ``path`` the file it is (or would be) read from: what
+    its relative paths are relative to, and what errors name. ValueError if it is bad."""
     if not isinstance(data, dict):
         raise ValueError(f"{path}: a scenario is a mapping")
     unknown = set(data) - _KEYS

@@ -73,6 +73,10 @@ class TfRecorder:
             out += self._send()
         return out
 
+    def flush(self) -> list[tuple[str, bytes]]:
+        """The last joint state's transforms, if its odom never came (the run's end)."""
+        return self._send() if self.pending is not None and self.synth is not None else []
+
     def _send(self) -> list[tuple[str, bytes]]:
         stamp, names, positions = self.pending
         self.pending = None
@@ -90,6 +94,12 @@ class TfRecorder:
 
 def _stamp(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _write_tf(writer: BagWriter, tf: TfRecorder, topic: str, t_ns: int, data: bytes) -> None:
+    if topic not in writer.topics:
+        writer.add_topic(tf_topic_info(topic), tf.codec.schema)
+    writer.write(topic, t_ns, data)
 
 
 def tf_topic_info(topic: str) -> TopicInfo:
@@ -131,9 +141,9 @@ def add_transforms(source: str | os.PathLike, out: str | os.PathLike) -> BagCont
         for m in messages:
             writer.write(m.topic, m.log_time_ns, m.data, m.publish_time_ns)
             for topic, data in tf.take(m.topic, m.data):
-                if topic not in writer.topics:
-                    writer.add_topic(tf_topic_info(topic), tf.codec.schema)
-                writer.write(topic, m.log_time_ns, data)
+                _write_tf(writer, tf, topic, m.log_time_ns, data)
+        for topic, data in tf.flush():
+            _write_tf(writer, tf, topic, messages[-1].log_time_ns, data)
     if TF_TOPIC not in writer.topics:
         raise ValueError(f"{source}: no joint state after the URDF, no transforms written "
                          f"({out} holds the copy)")

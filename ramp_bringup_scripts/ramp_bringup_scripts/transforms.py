@@ -152,9 +152,6 @@ class TfBuffer:
     def __bool__(self) -> bool:
         return bool(self._edges or self._static)
 
-    def frames(self) -> set[str]:
-        return set(self._edges) | set(self._static)
-
     def _edge(self, child: str, stamp_ns: int) -> Transform | None:
         if child in self._static:
             return self._static[child]
@@ -166,13 +163,15 @@ class TfBuffer:
         """``frame``'s placement in ``target`` (an ancestor) at the time, chained edge by
         edge; None if an edge is missing then."""
         placement = pin.SE3.Identity()
-        while frame != target:
+        for _ in range(len(self._edges) + len(self._static) + 1):  # (a cycle: none)
+            if frame == target:
+                return placement
             edge = self._edge(frame, stamp_ns)
             if edge is None:
                 return None
             placement = edge.se3() * placement
             frame = edge.parent
-        return placement
+        return None
 
 
 class TfSynth:

@@ -8,7 +8,7 @@ elbows of HubRobo's leg; both elbows of the planar 3R limb), the candidates wrap
 joints in q (the first of equals, as Python's min), clipped to the limits. It reports per
 limb whether a target was out of reach or outside the limits; those limbs go to
 kinematics.limbs_ik_world, which raises the error with its message, so that the errors, too,
-are the reference's. test_limbs_ik.py checks the two against each other.
+are the reference's. test_compiled_kinematics.py checks the two against each other.
 """
 from __future__ import annotations
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 from math import comb
 
@@ -121,7 +121,8 @@ class LrstWarmStart:
     a4: tuple[float, float, float]
     s_star: float
     epigraph: tuple[float, float, float, float]
-    multipliers: Multipliers | None = None  # the SQP's, per sample (its N)
+    # the SQP's, per sample (its N); not part of the start's identity (arrays)
+    multipliers: Multipliers | None = field(default=None, compare=False)
 
     @classmethod
     def of(cls, x: np.ndarray, start, goal, normal,

@@ -220,8 +220,8 @@ class SqpProblem:
         sample_functions takes it (LrstProblem.solve cuts it from its own parameters);
         ``floor`` the N+1 floors of LrstProblem.params. ``trace`` (a list) gets each
         iteration's (cost, worst row, line-search step, move, working samples).
-        ``multipliers``: where the solve starts from another's optimum (a warm start), that
-        solve's (or IPOPT's); else each momentum group's weight on its largest row."""
+        ``multipliers``: where the solve starts from another SQP solve's optimum (a warm
+        start), that solve's; else each momentum group's weight on its largest row."""
         tic = time.perf_counter()
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
         self.v_all.args[2][:] = par

@@ -6,7 +6,7 @@ distribution.md_tick decides with it: where every limb is provably away from a s
 limb) and the result is finite, the compiled numbers are the tick; otherwise md_tick takes its
 numpy route (damped pseudo-inverses, a least-squares base solve). The expressions are
 wholebody.py's; the 3 x 3 inverses are adjugates over the determinant, the base solve
-CasADi's symbolic QR. test_md_compiled.py checks the tick against the numpy route.
+CasADi's symbolic QR. test_compiled_kinematics.py checks the tick against the numpy route.
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """CasADi expressions of the whole robot at a configuration q: each gripper's task
 coordinates, the Jacobians J_b, J_m of Eq. (6) and the momentum matrices H_b, H_bm of Eq. (1),
 built from the Pinocchio model's numbers (symbolic.SymbolicLimb's chains), for compiled
-per-tick code (md_compiled.py). test_wholebody.py checks them against Pinocchio's
+per-tick code (md_compiled.py). test_compiled_kinematics.py checks them against Pinocchio's
 computeJointJacobians and computeCentroidalMap (distribution.LimbKinematics).
 
 The base velocity xdot_b is the base origin's linear velocity and the base angular velocity

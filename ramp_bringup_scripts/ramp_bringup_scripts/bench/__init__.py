@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-SUITES = ("planner", "sim")  # module names under ramp_bringup_scripts.bench
+SUITES = ("planner", "sim", "sweep")  # module names under ramp_bringup_scripts.bench
 
 
 def main(args=None) -> int:
