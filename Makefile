@@ -13,7 +13,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 # LRST's compiled CasADi functions are cached inside the venv, not in $HOME.
 export RAMP_CACHE_DIR ?= $(VENV)/cache/ramp_planner
 
-.PHONY: setup demo test bench paper sweep-demo clean
+.PHONY: setup demo test bench paper sweep-demo docker-check clean
 
 setup: $(VENV)/.packages-installed
 
@@ -58,6 +58,11 @@ paper: setup
 sweep-demo: setup
 	$(VENV)/lib/ramp_bringup_scripts/sweep --config ramp_bringup_scripts/sweeps/hubrobo_alpha_period.yaml \
 		--out runs/sweep-demo
+
+# The container image built and run on this machine (not part of CI: it installs podman and
+# bootstraps a base, minutes): docker/check.sh.
+docker-check:
+	bash docker/check.sh
 
 clean:
 	rm -rf $(VENV) runs $(addsuffix /build,$(PACKAGES))

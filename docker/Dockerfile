@@ -1,44 +1,47 @@
-# The RAMP stack on ROS 2 Jazzy: the four packages colcon-built in a workspace, and a
-# scenario end to end as the default command.
+# The RAMP stack in a container: the pinned wheels of requirements.txt (ROS 2 Jazzy's PyPI
+# wheels among them) and the four packages installed as `make setup` installs them, on a
+# plain Debian base; a scenario end to end as the default command.
 #
-#   docker build -f docker/Dockerfile -t ramp .
-#   docker run --rm -v "$PWD/runs:/runs" ramp                      # dual_arm_pmd into runs/
-#   docker run --rm -v "$PWD/runs:/runs" ramp \
-#       ros2 run ramp_bringup_scripts paper --out /runs/paper     # every scenario + report
-FROM ros:jazzy
+#   docker build -f docker/Dockerfile -t ramp .          # (or podman build)
+#   docker run --rm -v "$PWD/runs:/runs" ramp             # dual_arm_pmd into runs/
+#   docker run --rm ramp make test                        # the test suite, inside
+#
+# Where the package index or the base image cannot be reached (this project's machines),
+# `make docker-check` gives the build a local wheelhouse as its `wheels` context and a base
+# bootstrapped with mmdebstrap under the same name (docker/check.sh).
+ARG BASE=debian:bookworm-slim
 
-SHELL ["/bin/bash", "-o", "pipefail", "-c"]
+# empty unless the build is given one: --build-context wheels=DIR
+FROM scratch AS wheels
 
-# A C compiler for LRST's compiled CasADi functions; pip for the libraries rosdep has no key
-# for (or, for Pinocchio, not the version we pin).
+FROM ${BASE} AS build
 RUN apt-get update \
-    && apt-get install -y --no-install-recommends build-essential python3-pip \
-        ros-jazzy-rmw-fastrtps-cpp ros-jazzy-common-interfaces \
+    && apt-get install -y --no-install-recommends python3 python3-venv gcc libc6-dev make \
     && rm -rf /var/lib/apt/lists/*
+WORKDIR /opt/ramp
+COPY --from=wheels . /wheels/
+COPY . .
+# a wheelhouse, where given, instead of the index; it stays in this stage only
+RUN if [ -n "$(ls -A /wheels)" ]; then export PIP_NO_INDEX=1 PIP_FIND_LINKS=/wheels; fi \
+    && make setup PYTHON=python3 \
+    && rm -rf /root/.cache
 
-WORKDIR /ws/src/ramp
-COPY requirements.txt ./
-# The pinned libraries of requirements.txt, minus what the image's ROS already provides (the
-# ros-jazzy-* wheels, colcon) and the build tools the apt colcon works with. Pinocchio is the
-# PyPI `pin` only: an apt ros-jazzy-pinocchio on PYTHONPATH would shadow it.
-RUN grep -v -E '^(ros-jazzy-|colcon-|setuptools|wheel)' requirements.txt > /tmp/requirements.txt \
-    && pip3 install --no-cache-dir --break-system-packages --ignore-installed \
-        -r /tmp/requirements.txt
-
-COPY ramp_msgs_py ramp_msgs_py
-COPY ramp_planner ramp_planner
-COPY ramp_sim_bridge ramp_sim_bridge
-COPY ramp_bringup_scripts ramp_bringup_scripts
-RUN source /opt/ros/jazzy/setup.bash \
-    && rosdep update --rosdistro jazzy \
-    && rosdep install --from-paths . --ignore-src -y --skip-keys pinocchio \
+FROM ${BASE}
+# gcc: LRST compiles its CasADi functions at first use; make: `make test` and friends;
+# procps: the tests look for leftover processes with ps
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends python3 gcc libc6-dev make procps \
     && rm -rf /var/lib/apt/lists/* \
-    && cd /ws && colcon build --event-handlers console_direct+
-
-ENV RMW_IMPLEMENTATION=rmw_fastrtps_cpp \
-    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
-    RAMP_CACHE_DIR=/var/cache/ramp_planner
-COPY docker/entrypoint.sh /entrypoint.sh
-ENTRYPOINT ["/entrypoint.sh"]
-CMD ["ros2", "run", "ramp_bringup_scripts", "run_scenario", "--scenario", "dual_arm_pmd", \
-     "--out", "/runs/dual_arm_pmd"]
+    && useradd --create-home --uid 1000 ramp \
+    && mkdir -p /runs /var/cache/ramp_planner && chown ramp:ramp /runs /var/cache/ramp_planner
+COPY --from=build --chown=ramp:ramp /opt/ramp /opt/ramp
+USER ramp
+WORKDIR /opt/ramp
+# the compiled LRST functions survive between runs on a volume mounted here
+ENV RAMP_CACHE_DIR=/var/cache/ramp_planner \
+    RMW_IMPLEMENTATION=rmw_fastrtps_cpp \
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+VOLUME ["/runs", "/var/cache/ramp_planner"]
+ENTRYPOINT ["/opt/ramp/docker/entrypoint.sh"]
+CMD ["ros2-run", "ramp_bringup_scripts", "run_scenario", "--scenario", "dual_arm_pmd", \
+     "--out", "/runs/dual_arm_pmd", "--domain", "auto"]
