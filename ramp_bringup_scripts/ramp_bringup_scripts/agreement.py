@@ -22,9 +22,10 @@ TOLERANCE = 0.15  # the issue's: the largest pull within 15 %
 def cycles_for(scenario) -> int:
     """Crawl cycles to cover the scenario's goal distance (1 for a single step)."""
     from ramp_planner.gait import CrawlGait, gait_for, goal_distance
-    from ramp_planner.robots import load_robot
+
+    from .sweep import scenario_robot
     description = scenario.robot_description()
-    gait = gait_for(load_robot(description), scenario.planner)
+    gait = gait_for(scenario_robot(scenario), scenario.planner)
     if not isinstance(gait, CrawlGait):
         return 1
     goal = goal_distance(description, scenario.planner)

@@ -28,6 +28,13 @@ def scenario_terrain(scenario):
     return load_terrain(scenario.terrain) if scenario.terrain else None
 
 
+def sim_params(robot, scenario):
+    """The simulator core's parameters of a scenario (its sim section, but the node's pace)."""
+    from ramp_sim_bridge.simulator import SimParams
+    sim = {k: v for k, v in scenario.sim.items() if k != "real_time_factor"}
+    return SimParams.for_robot(robot, **sim)
+
+
 def plan_scenario(robot, scenario, cycles: int = 1, swing_coupling: str = "alpha"):
     from ramp_planner.gait import gait_for
     from ramp_planner.plan import plan_crawl, plan_single_step
@@ -106,14 +113,12 @@ def main(args=None) -> int:
                         help="the reading of Eq. (8) that MD plans with (default: the lab's)")
     opts = parser.parse_args(args)
     from ramp_planner.robots import load_robot
-    from ramp_sim_bridge.simulator import SimParams
 
     from .scenarios import load_scenario
     try:
         scenario = load_scenario(opts.scenario)
         robot = load_robot(scenario.robot_description())
-        sim = {k: v for k, v in scenario.sim.items() if k != "real_time_factor"}
-        params = SimParams.for_robot(robot, **sim)
+        params = sim_params(robot, scenario)
         t0 = time.perf_counter()
         plan = plan_scenario(robot, scenario, opts.cycles, opts.swing_coupling)
         t_plan = time.perf_counter() - t0

@@ -37,7 +37,7 @@ from std_msgs.msg import String
 
 from .bag import BagWriter, TopicInfo
 from .messages import message_class
-from .tf_bag import TfRecorder, tf_topic_info
+from .tf_bag import TfRecorder, write_tf
 from .transforms import TF_TOPIC
 
 # Topics every ROS node carries, recorded only when asked for by name.
@@ -118,14 +118,9 @@ class Recorder(Node):
             self.writer.write(topic, now, data)
             if self.tf and not self.tf_external:
                 for tf_topic, tf_data in self._tf.take(topic, data):
-                    self._write_tf(tf_topic, now, tf_data)
+                    write_tf(self.writer, self._tf, tf_topic, now, tf_data)
         except OSError as exc:
             self._failed(exc)
-
-    def _write_tf(self, topic: str, now: int, data: bytes) -> None:
-        if topic not in self.writer.topics:
-            self.writer.add_topic(tf_topic_info(topic), self._tf.codec.schema)
-        self.writer.write(topic, now, data)
 
     def _flush(self) -> None:
         if not self.writer.closed and not self.failure:
@@ -161,7 +156,8 @@ class Recorder(Node):
         try:
             if self.tf and not self.tf_external and not self.failure:
                 for topic, data in self._tf.flush():  # the last joint state's
-                    self._write_tf(topic, self.get_clock().now().nanoseconds, data)
+                    write_tf(self.writer, self._tf, topic, self.get_clock().now().nanoseconds,
+                             data)
             self._write_description()
             self.writer.close()
         except OSError as exc:  # what is on the disk stays; say why the end is missing

@@ -274,12 +274,9 @@ def offline_figures(scenario, cycles: int) -> dict:
     simulator core: a sweep row's figures (outcome, distance, pull ...)."""
     import warnings
 
-    from ramp_sim_bridge.simulator import SimParams
-
-    from .offline import execute, plan_scenario, scenario_terrain
-    robot = _robot(scenario)
-    sim = {k: v for k, v in scenario.sim.items() if k != "real_time_factor"}
-    params = SimParams.for_robot(robot, **sim)
+    from .offline import execute, plan_scenario, scenario_terrain, sim_params
+    robot = scenario_robot(scenario)
+    params = sim_params(robot, scenario)
     tic = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the verdict and the outcome say it
@@ -303,7 +300,8 @@ def offline_figures(scenario, cycles: int) -> dict:
 _ROBOTS: dict = {}  # a worker's robots by description source: loaded once per process
 
 
-def _robot(scenario):
+def scenario_robot(scenario):
+    """The scenario's robot, loaded once per process (a worker runs many cells of it)."""
     from ramp_planner.robots import load_robot
     key = scenario.robot
     if key not in _ROBOTS:
@@ -491,9 +489,10 @@ def sweep(config: SweepConfig, out: str | os.PathLike, runner: Callable,
     with path.open("a", newline="") as f:
         writer = csv.DictWriter(f, fields)
         for row in runner(config, todo, out):
-            writer.writerow({k: _csv(row.get(k)) for k in fields})
+            written = {k: _csv(row.get(k)) for k in fields}
+            writer.writerow(written)
             f.flush()
-            have[row["cell"]] = {k: _csv(row.get(k)) for k in fields}
+            have[row["cell"]] = written
             if bar is not None:
                 bar.step(row)
     _write_json(config, out, len(cells))

@@ -96,7 +96,8 @@ def _stamp(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
-def _write_tf(writer: BagWriter, tf: TfRecorder, topic: str, t_ns: int, data: bytes) -> None:
+def write_tf(writer: BagWriter, tf: TfRecorder, topic: str, t_ns: int, data: bytes) -> None:
+    """One of TfRecorder's messages into a bag, its channel declared on first use."""
     if topic not in writer.topics:
         writer.add_topic(tf_topic_info(topic), tf.codec.schema)
     writer.write(topic, t_ns, data)
@@ -141,9 +142,9 @@ def add_transforms(source: str | os.PathLike, out: str | os.PathLike) -> BagCont
         for m in messages:
             writer.write(m.topic, m.log_time_ns, m.data, m.publish_time_ns)
             for topic, data in tf.take(m.topic, m.data):
-                _write_tf(writer, tf, topic, m.log_time_ns, data)
+                write_tf(writer, tf, topic, m.log_time_ns, data)
         for topic, data in tf.flush():
-            _write_tf(writer, tf, topic, messages[-1].log_time_ns, data)
+            write_tf(writer, tf, topic, messages[-1].log_time_ns, data)
     if TF_TOPIC not in writer.topics:
         raise ValueError(f"{source}: no joint state after the URDF, no transforms written "
                          f"({out} holds the copy)")
