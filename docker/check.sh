@@ -37,7 +37,8 @@ fi
 if ! podman image exists "$BASE"; then
     if [ ! -s "$CACHE/base.tar" ]; then
         echo "docker-check: bootstrapping $BASE with mmdebstrap"
-        mmdebstrap --variant=minbase bookworm "$CACHE/base.tar.part" && mv "$CACHE/base.tar.part" "$CACHE/base.tar"
+        rm -rf "$CACHE/base.tar.part"
+        mmdebstrap --variant=minbase --format=tar bookworm "$CACHE/base.tar.part" && mv "$CACHE/base.tar.part" "$CACHE/base.tar"
     fi
     podman import "$CACHE/base.tar" "$BASE" >/dev/null
 fi
