@@ -46,6 +46,19 @@ class Detachment(NamedTuple):
     pull: float
 
 
+class PreparedContacts(NamedTuple):
+    """ContactSet's force law in its prepared form, per limb (rows): F = G - kc P, and for
+    the next step G = c P + ka; the pull is F . pull_dir (-n_i), a grip fails beyond hold
+    (inf: it cannot)."""
+
+    kc: np.ndarray
+    c: np.ndarray
+    ka: np.ndarray
+    g: np.ndarray
+    pull_dir: np.ndarray
+    hold: np.ndarray
+
+
 class ContactSet:
     """The grippers of one robot, vectorised over limbs (row i is limb ``limbs[i]``).
 
@@ -95,6 +108,7 @@ class ContactSet:
         self._g = np.zeros((n, 3))
         self._hold = [np.inf] * n  # detachment threshold; inf = cannot detach
         self._min_hold = np.inf
+        self.version = 0  # counts the changes of the coefficients (prepared())
 
     # --- state machine --------------------------------------------------------------------
     def index(self, limb: str) -> int:
@@ -145,6 +159,7 @@ class ContactSet:
         self._g[i] = self._ka[i] + self._c[i] * self.anchor[i]  # at rest at the grasp point
         self._hold[i] = float(self.holding_force[i]) if on and not self.bolted[i] else np.inf
         self._min_hold = min(self._hold)  # one comparison tells whether any grip may fail
+        self.version += 1
         if not on:
             self.force[i] = 0.0
             self.moment[i] = 0.0
@@ -159,6 +174,25 @@ class ContactSet:
         """Each gripper's pull of this step, max(0, -F_i . n_i) along its grasp's normal (N;
         0 where it does not grasp)."""
         return np.maximum(self._tension, 0.0)
+
+    def prepared(self) -> "PreparedContacts":
+        """The force law's per-limb coefficients as ``forces`` uses them (copies)."""
+        return PreparedContacts(self._kc.copy(), self._c.copy(), self._ka.copy(),
+                                self._g.copy(), -self.normals.copy(), np.array(self._hold))
+
+    def damper(self) -> np.ndarray:
+        """The damper's prepared term G of the next step (n, 3; a view)."""
+        return self._g
+
+    def restore(self, g: np.ndarray, force: np.ndarray | None = None,
+                tension: np.ndarray | None = None) -> None:
+        """The state ``forces`` leaves behind, from another evaluation of the same law
+        (compiled_step): the damper's prepared term G, and this step's forces and signed
+        pulls where given."""
+        self._g[:] = g
+        if force is not None:
+            self.force[:] = force
+            self._tension[:] = tension
 
     # --- forces ---------------------------------------------------------------------------
     def forces(self, P: np.ndarray) -> tuple[Detachment, ...]:

@@ -22,6 +22,8 @@ import pinocchio as pin
 # bound names for what runs every physics step (no module attribute look-ups)
 from numpy import add, matmul, multiply
 from pinocchio import aba, framesForwardKinematics, integrate
+
+WORLD = pin.Convention.WORLD  # ABA in world axes: faster here, the same result to rounding
 from ramp_planner.robots import Robot
 
 
@@ -187,7 +189,7 @@ class FloatingDynamics:
         """One symplectic Euler step under joint torques tau (nv, zero on the base rows); a
         joint damping (n, the joint rows of D) is integrated implicitly."""
         model, q, v, dv = self.model, self.q, self.v, self._dv
-        a = aba(model, self.data, q, v, tau, self.fext)
+        a = aba(model, self.data, q, v, tau, self.fext, WORLD)
         if joint_damping is not None:
             self._damping[self.v_joints] = joint_damping
             M = pin.crba(model, self.data, q)

@@ -76,6 +76,7 @@ class GroundContact:
             self._level = rows[:, 11]
             self._limit = float(surface.max_height)
         self._part = list(range(m))  # the points that take part
+        self.version = 0  # counts the changes of the points that take part (bound())
         self._cells = None  # a height map's bound over each cell, and where its cells lie
         if hasattr(surface, "cell_max_heights"):
             self._cells = surface.cell_max_heights()
@@ -88,6 +89,20 @@ class GroundContact:
         grippers that grasp. The others take part again."""
         mask = [bool(x) for x in mask]
         self._part = [i for i in range(len(self.labels)) if i >= len(mask) or not mask[i]]
+        self.version += 1
+
+    def bound(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """touches()'s first test: a point that takes part (mask, m) may touch only where
+        its position . direction (3,) is below the limit; else nothing touches."""
+        mask = np.zeros(len(self.labels))
+        mask[self._part] = 1.0
+        direction = self._select[9:] if self._plane else np.array([0.0, 0.0, 1.0])
+        return direction.copy(), self._limit, mask
+
+    def clear(self) -> None:
+        """Nothing touches (a step that the first test cleared, evaluated elsewhere)."""
+        if self.touching:
+            self._clear()
 
     def touches(self) -> Touch | None:
         """The points below the surface now (None if none: then ``force`` is zero)."""

@@ -100,6 +100,9 @@ PARAMETERS = (
     _int("noise_seed", 0, 0, 2 ** 31 - 1, "seed of the F/T sensors' noise"),
     ("initial_grasp", True, ParameterDescriptor(
         description="start with every gripper grasping at the stance", read_only=True)),
+    ("compiled_step", True, ParameterDescriptor(
+        description="the common physics step as one compiled function (false: every step "
+        "through the reference path; the same physics)", read_only=True)),
     ("interpolate_from_desired_state", True, ParameterDescriptor(
         description="a new trajectory starts from the last setpoint, not the measured state "
         "(as joint_trajectory_controller's option)", read_only=True)),

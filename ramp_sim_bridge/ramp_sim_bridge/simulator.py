@@ -24,6 +24,7 @@ from ramp_planner.ground import Plane, stance_on, surface_for
 from ramp_planner.robots import Robot
 from ramp_planner.terrain import Terrain
 
+from . import compiled_step
 from .commands import Command, GripperCommand, TrajectoryCommand, UnreadableCommand
 from .contact import ContactSet
 from .dynamics import FloatingDynamics
@@ -74,6 +75,10 @@ class SimParams:
     wrench_noise_moment: float = 0.0
     wrench_filter_cutoff: float = 0.0
     noise_seed: int = 0
+    # the common step (grips on their springs, nothing else near the ground, PD torque
+    # control) as one compiled function around ABA (compiled_step); False: every step in
+    # numpy and Pinocchio calls, the reference path. The same physics, to rounding.
+    compiled_step: bool = True
 
     @classmethod
     def for_robot(cls, robot: Robot, **overrides) -> "SimParams":
@@ -262,6 +267,15 @@ class Simulator:
         self.events: list[Event] = []
         self._torsion = bool(self.contacts.bolted.any())
         self.dyn.update_kinematics()
+        self._compiled = None
+        self.compiled_reason = "off (compiled_step false)"  # why steps are not compiled
+        if p.compiled_step:
+            self.compiled_reason = compiled_step.supported(robot, self.controller,
+                                                           self.contacts, self.sensor.active)
+            if not self.compiled_reason:
+                self._compiled = compiled_step.CompiledStep(
+                    robot, self.dyn, self.contacts, self.ground, self.controller,
+                    self.tau_full, self.dt)
         if p.initial_grasp:
             for limb in self.limbs:
                 self.command_gripper(limb, True)
@@ -338,6 +352,22 @@ class Simulator:
             n -= k
 
     def _run(self, setpoints: np.ndarray) -> None:
+        """One physics step per setpoint ((k, 2, n)): compiled where it can be
+        (compiled_step), else the reference path."""
+        if self._compiled is None:
+            self._run_reference(setpoints)
+            return
+        start = self.steps
+
+        def reference(i: int, j: int) -> None:
+            self.steps = start + i
+            self._run_reference(setpoints[i:j])
+
+        self._compiled.run(setpoints, reference)
+        self.steps = start + len(setpoints)
+        self.t = self.steps * self.dt
+
+    def _run_reference(self, setpoints: np.ndarray) -> None:
         """One physics step per setpoint ((2, n): q_des over v_des): the contact forces at
         the grippers' placements (detaching the grips pulled off), a bolted limb's torsion,
         the ground's pushes where it is touched, the joint controller's torques, and one step

@@ -1,8 +1,10 @@
 """Simulator benchmarks: simulated seconds per wall second for HubRobo at 1 kHz, all four
 grippers grasping while the joints follow a trajectory; the physics core alone, on the flat
 plane (``sim_rtf_core``) and on the rough asteroid (``sim_rtf_core_rough``, measured side by
-side), and through the sim_bridge node over DDS (``sim_rtf_node``, measured on the /clock it
-publishes, as fast as it can run: real_time_factor 0)."""
+side), the core's reference path beside it (``sim_rtf_core_reference``: SimParams.compiled_step
+off, so ``sim_compiled_speedup`` is the compiled step's gain), and through the sim_bridge
+node over DDS (``sim_rtf_node``, measured on the /clock it publishes, as fast as it can run:
+real_time_factor 0)."""
 from __future__ import annotations
 
 import gc
@@ -51,13 +53,14 @@ def _wiggle(joint_names, q0, duration: float, points: int = 50):
     return list(joint_names), t, pos, vel
 
 
-def core(terrain: str = "") -> float:
+def core(terrain: str = "", compiled: bool = True) -> float:
     from ramp_planner.robots import load_robot
     from ramp_planner.terrain import load_terrain
-    from ramp_sim_bridge.simulator import Simulator
+    from ramp_sim_bridge.simulator import SimParams, Simulator
 
     robot = load_robot("hubrobo")
-    sim = Simulator(robot, terrain=load_terrain(terrain))
+    sim = Simulator(robot, SimParams.for_robot(robot, compiled_step=compiled),
+                    terrain=load_terrain(terrain))
     assert sim.params.physics_rate == 1000.0
     sim.set_trajectory(*_wiggle(robot.joint_names, sim.joint_positions(),
                                 SIM_SECONDS * (REPEATS + 1)))
@@ -66,7 +69,10 @@ def core(terrain: str = "") -> float:
     walls = _timed_steps(sim, steps)
     rtf = steps * sim.dt / min(walls)
     detached = [e for e in sim.events if e["kind"] == "detached"]
-    print(f"core ({sim.surface.source['kind']}): {REPEATS} x {steps} steps, best {min(walls):.3f} s "
+    path = (f"compiled, {sim._compiled.reference_steps} of {sim.steps} steps by the reference"
+            if sim._compiled is not None else "reference path")
+    print(f"core ({sim.surface.source['kind']}, {path}): {REPEATS} x {steps} steps, "
+          f"best {min(walls):.3f} s "
           f"({1e6 * min(walls) / steps:.1f} us/step), median {np.median(walls):.3f} s; "
           f"RTF best {rtf:.1f}, median {steps * sim.dt / np.median(walls):.1f}; "
           f"max gripper force {np.abs(sim.forces).max():.3g} N; detachments {len(detached)}")
@@ -161,6 +167,8 @@ def touching() -> None:
 
 
 def run() -> dict[str, float]:
-    flat, rough = core(), core(ROUGH)
+    flat, reference, rough = core(), core(compiled=False), core(ROUGH)
     touching()
-    return {"sim_rtf_core": flat, "sim_rtf_core_rough": rough, "sim_rtf_node": node()}
+    return {"sim_rtf_core": flat, "sim_rtf_core_rough": rough,
+            "sim_rtf_core_reference": reference, "sim_compiled_speedup": flat / reference,
+            "sim_rtf_node": node()}
