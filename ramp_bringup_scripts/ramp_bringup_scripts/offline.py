@@ -78,9 +78,8 @@ def execute(robot, plan, sim_params, settle: float = 0.5, terrain=None) -> dict:
         cos_half = min(1.0, abs(float(np.dot(sim.base_pose()[1], quat0))))
         turned = max(turned, math.degrees(2 * math.acos(cos_half)))
         grasping = np.array([s == 1 for s in sim.states.values()], dtype=bool)
-        if grasping.any():
-            f = sim.forces[grasping]
-            pulls.append(float(np.max(np.maximum(0.0, -(f @ robot.surface_normal)))))
+        if grasping.any():  # along each grasp's own normal, as summary.py's
+            pulls.append(float(np.max(sim.contacts.pull[grasping])))
         if (grasping & sensed).any():
             forces.append(float(np.max(np.linalg.norm(sim.forces[grasping & sensed], axis=1))))
         if not grasping.any():
