@@ -71,8 +71,9 @@ def test_the_gripper_forces_act_through_pinocchio_s_jacobians(robot_name):
         np.testing.assert_allclose(np.array(out["tau"]).ravel(), tau, atol=1e-11)
         knees = [data.oMi[model.frames[lb.frame_id].parentJoint].translation[2]
                  for lb in robot.limbs.values()]
-        # no hold can fail: flag = max over the points of limit - level (z)
-        assert float(out["flag"]) == pytest.approx(10.0 - min(points[:, 2].min(), min(knees)),
+        # no hold can fail: flag = max over the points of limit (+ margin) - level (z)
+        lowest = min(points[:, 2].min(), min(knees))
+        assert float(out["flag"]) == pytest.approx(10.0 + compiled_step.FLAG_MARGIN - lowest,
                                                    abs=1e-12)
 
 
@@ -130,3 +131,18 @@ def test_what_the_compiled_step_does_not_serve_says_why(dual_arm, hubrobo):
     noisy = Simulator(hubrobo, SimParams.for_robot(hubrobo, wrench_noise_force=0.01))
     assert noisy._compiled is None and "sensor" in noisy.compiled_reason
     assert Simulator(hubrobo).compiled_reason == ""
+
+
+def test_a_block_s_first_step_is_the_state_itself_whatever_aba_last_wrote(hubrobo):
+    """h = 0 at a block's start: data.ddq (the next call's acceleration) may hold anything,
+    even a NaN, from an earlier step or another Pinocchio call."""
+    fast = Simulator(hubrobo)
+    reference = Simulator(hubrobo, SimParams.for_robot(hubrobo, compiled_step=False))
+    for sim in (fast, reference):
+        sim.step(5)
+    fast.dyn.data.ddq[:] = np.nan
+    for sim in (fast, reference):
+        sim.step(5)
+    assert np.isfinite(fast.q).all()
+    np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.v, reference.v, rtol=0, atol=1e-12)

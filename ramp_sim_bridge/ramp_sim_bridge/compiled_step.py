@@ -19,8 +19,8 @@ C (``ramp_planner.compiled``), over buffers bound once:
   (J the points' linear Jacobians in Pinocchio's v), what ``dynamics`` hands ABA as fext;
 - flag > 0 where this step is not the common one: a grip pulled beyond its holding force,
   or a ground point (an open gripper, a knee) below the ground's bound (``ground_contact``'s
-  first, cheap test). The simulator then runs that step, and REFERENCE_RUN - 1 after it,
-  through its reference path.
+  first, cheap test). The simulator then runs that step, and up to REFERENCE_RUN - 1 after
+  it (within one ``step`` call), through its reference path.
 
 Then a = ABA(q', v', tau) (Pinocchio, gravity in its model) is written into ``data.ddq``,
 which the next call reads in place. Two buffer bindings of the function alternate, each
@@ -50,6 +50,8 @@ SMALL_ANGLE = 1e-2
 # steps the reference path takes at a time once a step is not the common one: a touch or a
 # grasp lasts longer, and a hand-over costs about as much as a reference step
 REFERENCE_RUN = 20
+# relative (holds) and in metres (levels): rounding between the two paths is far below it
+FLAG_MARGIN = 1e-9
 
 
 def supported(robot: Robot, controller, contacts: ContactSet, sensor_active: bool) -> str:
@@ -116,8 +118,9 @@ def step_function(robot: Robot, n_points: int, knees: bool) -> ca.Function:
     hold, part, select, limit = sx("hold", n), sx("part", n_points), sx("select", 3), sx("limit")
     gains, effort = sx("gains", 2 * nj), sx("effort", nj)
 
-    v_new = v + h * a
-    q_new = integrate_free_flyer(robot, q, h * v_new)
+    # at h = 0 the state itself, whatever ``a`` holds (data.ddq of an earlier step)
+    v_new = ca.if_else(h > 0, v + h * a, v)
+    q_new = ca.if_else(h > 0, integrate_free_flyer(robot, q, h * v_new), q)
 
     # the gripper points and knees at q_new, with a first-order base displacement d in the
     # base frame (Pinocchio's v): R -> R (I + [d_w]x), p -> p + R d_v, for J^T F
@@ -150,8 +153,10 @@ def step_function(robot: Robot, n_points: int, knees: bool) -> ca.Function:
     err_v = setpoint[nj:] - v_new[6:]
     tau_pd = ca.fmax(ca.fmin(gains[:nj] * err_q + gains[nj:] * err_v, effort), -effort)
     tau = tau_ext_ + ca.vertcat(ca.DM.zeros(6), tau_pd)
-    # > 0: a grip beyond its hold, or a point that takes part below the bound
-    flag = ca.fmax(ca.mmax(pull_ - hold), ca.mmax(part * (limit - levels_)))
+    # > 0: a grip beyond its hold, or a point that takes part below the bound; a hair early
+    # (a false alarm costs a reference step, a missed one a detachment or a touch)
+    flag = ca.fmax(ca.mmax(pull_ - hold * (1.0 - FLAG_MARGIN)),
+                   ca.mmax(part * (limit + FLAG_MARGIN - levels_)))
     return ca.Function(
         f"sim_step_{robot.name}_{n_points}",
         [q, v, a, h, g_in, setpoint, kc, c, ka, pull_dirs, hold, part, select, limit, gains,

@@ -22,9 +22,9 @@ import pinocchio as pin
 # bound names for what runs every physics step (no module attribute look-ups)
 from numpy import add, matmul, multiply
 from pinocchio import aba, framesForwardKinematics, integrate
+from ramp_planner.robots import Robot
 
 WORLD = pin.Convention.WORLD  # ABA in world axes: faster here, the same result to rounding
-from ramp_planner.robots import Robot
 
 
 def _placement_rows(placements, count: int) -> np.ndarray | None:
