@@ -561,8 +561,10 @@ def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo,
         error = next(e for e in probe.events if e["kind"] == "error")
         assert "gripper lh did not open" in error["reason"]
         released_at = pauses[0]["t"] - pauses[0]["waiting_s"]  # the release's due time
-        # gripper_timeout (1 s) after it should have opened (grip_time, 0.1 s, after the command)
-        assert 1.05 <= error["t"] - released_at <= 1.3 and len(pauses) >= 5
+        # gripper_timeout (1 s) after it should have opened (grip_time, 0.1 s, after the
+        # command), not before; the planner's timer may tick late on a loaded machine (a run
+        # beside the suite made it 1.31 s), so the upper bound only says it is that timeout
+        assert 1.05 <= error["t"] - released_at <= 1.6 and len(pauses) >= 5
     else:
         assert "error" not in kinds
         # it waited about as long as the gripper took, a grip_time (0.1 s) at a time
