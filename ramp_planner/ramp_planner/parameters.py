@@ -55,7 +55,12 @@ PARAMETERS = (
                 "planner's clock (a clock mismatch: see use_sim_time)"),
     float_param("gripper_timeout", 1.0, 0.05, 60.0,
                 "hold when a gripper has not opened (or grasped) this long after grip_time, s"),
-    float_param("start_delay", 0.2, 0.0, 60.0, "first phase this long after the state, s",
+    # 0.5 s: the first phase (and its first gate, a grip_time later) must reach the
+    # controller before it starts, or the controller refuses it as ended before its receipt
+    # (as joint_trajectory_controller does). On a loaded machine, two runs side by side with
+    # their first plans compiling, the planner's clock was seen 0.33 s behind the
+    # simulator's at that moment; 0.2 s was not enough
+    float_param("start_delay", 0.5, 0.0, 60.0, "first phase this long after the state, s",
                 read_only=True),
     float_param("rate", 50.0, 1.0, 1000.0, "control loop rate, Hz of the node's clock",
                 read_only=True),
