@@ -47,14 +47,13 @@ class Detachment(NamedTuple):
 
 
 class PreparedContacts(NamedTuple):
-    """ContactSet's force law in its prepared form, per limb (rows): F = G - kc P, and for
-    the next step G = c P + ka; the pull is F . pull_dir (-n_i), a grip fails beyond hold
-    (inf: it cannot)."""
+    """ContactSet's force law in its prepared form, per limb (rows): F = G - kc P (G the
+    damper's term, ``damper()``), and for the next step G = c P + ka; the pull is
+    F . pull_dir (-n_i), a grip fails beyond hold (inf: it cannot)."""
 
     kc: np.ndarray
     c: np.ndarray
     ka: np.ndarray
-    g: np.ndarray
     pull_dir: np.ndarray
     hold: np.ndarray
 
@@ -178,7 +177,7 @@ class ContactSet:
     def prepared(self) -> "PreparedContacts":
         """The force law's per-limb coefficients as ``forces`` uses them (copies)."""
         return PreparedContacts(self._kc.copy(), self._c.copy(), self._ka.copy(),
-                                self._g.copy(), -self.normals.copy(), np.array(self._hold))
+                                -self.normals.copy(), np.array(self._hold))
 
     def damper(self) -> np.ndarray:
         """The damper's prepared term G of the next step (n, 3; a view)."""
