@@ -6,8 +6,9 @@ import pytest
 
 from ramp_planner import kinematics
 from ramp_planner.gait import CrawlGait, SingleStep
-from ramp_planner.plan import plan_crawl
-from ramp_planner.schedule import Schedule, start_of_next, stitch
+from ramp_planner.distribution import SwingCoupling
+from ramp_planner.plan import plan_crawl, plan_single_step
+from ramp_planner.schedule import PlanSettings, Schedule, start_of_next, stitch
 
 
 @pytest.fixture(scope="module")
@@ -95,6 +96,20 @@ def test_the_first_phase_keeps_the_measured_grippers(hubrobo):
     start = kinematics.gripper_tasks(hubrobo, q_measured)
     end = kinematics.gripper_tasks(hubrobo, phase.plan.q[-1])
     assert all(np.linalg.norm(end[n] - start[n]) < 1e-3 for n in supports)
+
+
+@pytest.mark.parametrize("coupling", list(SwingCoupling))
+def test_the_schedule_plans_with_its_settings_swing_coupling(dual_arm, coupling):
+    """The dual-arm's step, planned by the schedule (the node's route) with either reading
+    of Eq. (8), is the one-shot plan of that reading; the two differ (alpha 0.5)."""
+    schedule = Schedule(dual_arm, SingleStep(), "ramp", 0.5)
+    schedule.settings = PlanSettings("ramp", 0.5, swing_coupling=coupling)
+    phase = schedule.plan_next(dual_arm.stance_q(), 0.0)
+    whole = plan_single_step(dual_arm, method="ramp", alpha=0.5, swing_coupling=coupling)
+    other = plan_single_step(dual_arm, method="ramp", alpha=0.5, swing_coupling=next(
+        c for c in SwingCoupling if c is not coupling))
+    assert np.allclose(phase.plan.q, whole.q, atol=1e-9)
+    assert np.abs(other.q[-1] - whole.q[-1]).max() > 1e-3
 
 
 def test_goal_distance_sets_the_number_of_cycles(hubrobo, dual_arm):

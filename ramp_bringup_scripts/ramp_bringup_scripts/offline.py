@@ -35,11 +35,16 @@ def sim_params(robot, scenario):
     return SimParams.for_robot(robot, **sim)
 
 
-def plan_scenario(robot, scenario, cycles: int = 1, swing_coupling: str = "alpha"):
+def plan_scenario(robot, scenario, cycles: int = 1, swing_coupling: str | None = None):
+    """The scenario's plan, as its planner node would make it phase by phase;
+    ``swing_coupling`` None: the scenario's (its planner's ``swing_coupling``, else the
+    lab's reading)."""
     from ramp_planner.gait import gait_for
     from ramp_planner.plan import plan_crawl, plan_single_step
     from ramp_planner.gait import CrawlGait
     gait = gait_for(robot, scenario.planner)
+    if swing_coupling is None:
+        swing_coupling = scenario.planner.get("swing_coupling", "alpha")
     if isinstance(gait, CrawlGait):
         return plan_crawl(robot, gait, scenario.method, scenario.alpha, cycles=cycles,
                           swing_coupling=swing_coupling, terrain=scenario_terrain(scenario))
@@ -108,8 +113,9 @@ def main(args=None) -> int:
     parser = argparse.ArgumentParser(prog="ramp-offline", description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", required=True, help="a scenario's name or YAML path")
     parser.add_argument("--cycles", type=int, default=1, help="crawl cycles to plan (a crawl)")
-    parser.add_argument("--swing-coupling", default="alpha", choices=("alpha", "full"),
-                        help="the reading of Eq. (8) that MD plans with (default: the lab's)")
+    parser.add_argument("--swing-coupling", default=None, choices=("alpha", "full"),
+                        help="the reading of Eq. (8) that MD plans with (default: the "
+                        "scenario's, else the lab's, alpha)")
     opts = parser.parse_args(args)
     from ramp_planner.robots import load_robot
 

@@ -45,6 +45,9 @@ PARAMETERS = (
     float_param("w_hmean", 15.0, 0.0, 1e4, "LRST weight of |h - mean z|"),
     float_param("manipulability_floor", 0.0, 0.0, 1.0,
                 "ramp_qp keeps every limb's manipulability above this (0: no floor)"),
+    text_param("swing_coupling", "alpha", "the reading of Eq. (8) that method ramp plans "
+               "with: alpha (the lab's: H_b' = H_b - alpha H_bm,sw J_sw^+ J_b,sw) | full "
+               "(H_b' = H_b - H_bm,sw J_sw^+ J_b,sw)", read_only=False),
     float_param("holding_force", 0.0, 0.0, 1e4,
                 "the grippers' holding force, N; 0: each gripper's, from the robot description"),
     float_param("safety_fraction", 0.7, 0.05, 1.0,

@@ -40,6 +40,7 @@ from .gait import gait_for, goal_distance
 from .ground import surface_for, terrain_parameter
 from .lrst import LrstWeights
 from .measurements import BasePose, JointSample, Measurements
+from .distribution import check_swing_coupling
 from .methods import check_method
 from .parameters import PARAMETERS, for_robot
 from .planning import PlanningThread, missing_subscribers
@@ -66,6 +67,7 @@ class Planner(Node):
         self.robot = load_robot(get("robot"))
         declare(self, for_robot(self.robot.description))
         method = check_method(get("method"))
+        check_swing_coupling(get("swing_coupling"))
         handshake = handshake_for(get("grip_time"), get("rate"))
         self.limbs = self.robot.limb_names
         source = get("terrain_source")
@@ -129,9 +131,10 @@ class Planner(Node):
         self.planning.start()
         self.get_logger().info(
             f"{self.robot.name}: method {method}, alpha {get('alpha'):g}, loop {get('rate'):g} Hz, "
-            f"limbs {', '.join(self.limbs)}, {'simulation' if self.use_sim_time else 'wall'} "
-            f"time; it waits for joint_states, odom, every gripper state and "
-            f"{self.wait_for[0]} trajectory and {self.wait_for[1]} event subscriber(s)")
+            f"swing coupling {get('swing_coupling')}, limbs {', '.join(self.limbs)}, "
+            f"{'simulation' if self.use_sim_time else 'wall'} time; it waits for joint_states, "
+            f"odom, every gripper state and {self.wait_for[0]} trajectory and "
+            f"{self.wait_for[1]} event subscriber(s)")
 
     # --- parameters ----------------------------------------------------------------------------
     def _tunables(self) -> Tunables:
@@ -149,14 +152,15 @@ class Planner(Node):
         self.schedule.settings = PlanSettings(
             get("method"), get("alpha"),
             LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"), get("w_hmean")),
-            get("manipulability_floor"))
+            get("manipulability_floor"), check_swing_coupling(get("swing_coupling")))
         self.executive.set_tunables(self._tunables())
 
     def _check_parameters(self, params) -> SetParametersResult:
+        checks = {"method": check_method, "swing_coupling": check_swing_coupling}
         for p in params:
-            if p.name == "method":
+            if p.name in checks:
                 try:
-                    check_method(p.value)
+                    checks[p.name](p.value)
                 except ValueError as exc:
                     return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)

@@ -26,6 +26,7 @@ from .limbs_ik import limbs_ik
 from .lrst import LrstWeights, lrst_problem, n_samples
 from .md_compiled import md_tick_compiled
 from .diagnostics import PlanVerdict, state_map
+from .distribution import SwingCoupling
 from .ground import follow_ground
 from .plan import Plan, PhasePlanner
 from .robots import Robot
@@ -41,6 +42,8 @@ class PlanSettings:
     alpha: float
     weights: LrstWeights = LrstWeights()
     floor: float = 0.0  # ramp_qp's manipulability floor
+    # the reading of Eq. (8) that method "ramp" plans with (distribution.SwingCoupling)
+    swing_coupling: SwingCoupling = SwingCoupling.ALPHA
 
 
 DT = 0.01  # s, the plans' step: standstills (grip_time) are whole numbers of it
@@ -158,7 +161,7 @@ class Schedule:
         cfg = self.settings  # read once: a caller may swap it (tuning) while this plans
         planner = PhasePlanner(self.robot, cfg.method, cfg.alpha, self.dt, q_start,
                                cfg.weights, self.singular_threshold, cfg.floor, self.terrain,
-                               warm_starts=self.warm_starts)
+                               swing_coupling=cfg.swing_coupling, warm_starts=self.warm_starts)
         g = self.gait
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
