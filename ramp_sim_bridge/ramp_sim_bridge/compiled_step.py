@@ -34,6 +34,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pinocchio as pin
+from ramp_planner.cache import per_robot
 from ramp_planner.compiled import compile_function
 from ramp_planner.robots import Robot
 from ramp_planner.symbolic import SymbolicLimb, _skew
@@ -50,6 +51,9 @@ SMALL_ANGLE = 1e-2
 # steps the reference path takes at a time once a step is not the common one: a touch or a
 # grasp lasts longer, and a hand-over costs about as much as a reference step
 REFERENCE_RUN = 20
+# the inputs that hold between steps (refreshed where the contacts or the ground change)
+CONSTANTS = ("kc", "c", "ka", "pull_dirs", "hold", "part", "select", "limit", "gains",
+             "effort")
 # relative (holds) and in metres (levels): rounding between the two paths is far below it
 FLAG_MARGIN = 1e-9
 
@@ -157,14 +161,20 @@ def step_function(robot: Robot, n_points: int, knees: bool) -> ca.Function:
     # (a false alarm costs a reference step, a missed one a detachment or a touch)
     flag = ca.fmax(ca.mmax(pull_ - hold * (1.0 - FLAG_MARGIN)),
                    ca.mmax(part * (limit + FLAG_MARGIN - levels_)))
+    inputs = dict(q=q, v=v, a=a, h=h, G=g_in, setpoint=setpoint, kc=kc, c=c, ka=ka,
+                  pull_dirs=pull_dirs, hold=hold, part=part, select=select, limit=limit,
+                  gains=gains, effort=effort)
     return ca.Function(
-        f"sim_step_{robot.name}_{n_points}",
-        [q, v, a, h, g_in, setpoint, kc, c, ka, pull_dirs, hold, part, select, limit, gains,
-         effort],
-        [q_new, v_new, g_out_, tau, tau_pd, force_, pull_, flag],
-        ["q", "v", "a", "h", "G", "setpoint", "kc", "c", "ka", "pull_dirs", "hold", "part",
-         "select", "limit", "gains", "effort"],
+        f"sim_step_{robot.name}_{n_points}", list(inputs.values()),
+        [q_new, v_new, g_out_, tau, tau_pd, force_, pull_, flag], list(inputs),
         ["q_next", "v_next", "G_next", "tau", "tau_pd", "F", "pull", "flag"])
+
+
+@per_robot
+def compiled_step_function(robot: Robot, n_points: int, knees: bool) -> ca.Function:
+    """step_function compiled, once per robot and ground points (each simulator binds its
+    own buffers to it)."""
+    return compile_function(step_function(robot, n_points, knees), with_jacobian=False)
 
 
 class CompiledStep:
@@ -181,9 +191,7 @@ class CompiledStep:
         self.dt = dt
         self.nj = len(tau_full) - 6
         n_points = len(ground.labels)
-        f = compile_function(step_function(robot, n_points, knees=n_points > len(contacts.limbs)),
-                             with_jacobian=False)
-        self.function = f
+        f = compiled_step_function(robot, n_points, n_points > len(contacts.limbs))
         model = dyn.model
         n = len(contacts.limbs)
         # the state's two sides: X is A's input and B's output, Y the other way round
@@ -191,9 +199,7 @@ class CompiledStep:
         y = [np.zeros(model.nq), np.zeros(model.nv), np.zeros(3 * n)]
         self.h = [np.zeros(1), np.full(1, dt)]  # A's (0 at a block's start), B's
         self.setpoint = np.zeros(2 * self.nj)
-        self.constants = {name: np.zeros(f.nnz_in(f.index_in(name)))
-                          for name in ("kc", "c", "ka", "pull_dirs", "hold", "part", "select",
-                                       "limit", "gains", "effort")}
+        self.constants = {name: np.zeros(f.nnz_in(f.index_in(name))) for name in CONSTANTS}
         self.constants["gains"][:] = np.concatenate((controller.kp, controller.kd))
         self.constants["effort"][:] = controller.limit
         self.acceleration = dyn.data.ddq  # a view of Pinocchio's storage, ABA's output
@@ -212,11 +218,10 @@ class CompiledStep:
 
     def _bind(self, f, state, h, outputs):
         buffer, evaluate = f.buffer()
-        args = [state[0], state[1], self.acceleration, h, state[2], self.setpoint] + \
-            [self.constants[name] for name in ("kc", "c", "ka", "pull_dirs", "hold", "part",
-                                               "select", "limit", "gains", "effort")]
-        for i, a in enumerate(args):
-            buffer.set_arg(i, memoryview(a))
+        args = dict(self.constants, q=state[0], v=state[1], a=self.acceleration, h=h,
+                    G=state[2], setpoint=self.setpoint)
+        for i in range(f.n_in()):
+            buffer.set_arg(i, memoryview(args[f.name_in(i)]))
         for i, r in enumerate(outputs):
             buffer.set_res(i, memoryview(r))
         return buffer, evaluate
