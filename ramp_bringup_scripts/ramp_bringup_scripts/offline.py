@@ -80,8 +80,7 @@ def execute(robot, plan, sim_params, settle: float = 0.5, terrain=None) -> dict:
             sim.command_gripper(commands[k].limb, commands[k].grasp)
             k += 1
         sim.step(block)
-        cos_half = min(1.0, abs(float(np.dot(sim.base_pose()[1], quat0))))
-        turned = max(turned, math.degrees(2 * math.acos(cos_half)))
+        turned = max(turned, _angle_deg(sim.base_pose()[1], quat0))
         grasping = np.array([s == 1 for s in sim.states.values()], dtype=bool)
         if grasping.any():  # along each grasp's own normal, as summary.py's
             pulls.append(float(np.max(sim.contacts.pull[grasping])))
@@ -104,9 +103,14 @@ def execute(robot, plan, sim_params, settle: float = 0.5, terrain=None) -> dict:
                            if e.get("kind") == "grasp_failed"],
         "floating": not any(s == 1 for s in sim.states.values()),
         "errors": [e for e in events if e.get("kind") == "error"],
-        "base_attitude_deg": math.degrees(2 * math.acos(min(1.0, abs(float(quat1 @ quat0))))),
+        "base_attitude_deg": _angle_deg(quat1, quat0),
         "max_base_attitude_deg": turned,
     }
+
+
+def _angle_deg(quat: np.ndarray, quat0: np.ndarray) -> float:
+    """The rotation angle between two unit quaternions, degrees."""
+    return math.degrees(2 * math.acos(min(1.0, abs(float(quat @ quat0)))))
 
 
 def main(args=None) -> int:

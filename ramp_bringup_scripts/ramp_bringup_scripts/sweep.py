@@ -567,10 +567,9 @@ def heatmaps(config: SweepConfig, rows: Iterable[dict], out: Path) -> list[Path]
         if not mine:
             continue
         edges = [_levels(config, a, mine) for a in ax_names]
-        grids = {"margin": np.full((len(edges[1]), len(edges[0])), np.nan),
-                 "safe": np.full((len(edges[1]), len(edges[0])), np.nan)}
-        sums = {k: np.zeros_like(v) for k, v in grids.items()}
-        counts = {k: np.zeros_like(v) for k, v in grids.items()}
+        shape = (len(edges[1]), len(edges[0]))
+        sums = {k: np.zeros(shape) for k in ("margin", "safe")}
+        counts = {k: np.zeros(shape) for k in sums}
         failed: dict[tuple[int, int], set[str]] = {}  # the outcomes short of success
         for r in mine:
             i = _index(edges[0], float(r[ax_names[0]]))
@@ -582,9 +581,8 @@ def heatmaps(config: SweepConfig, rows: Iterable[dict], out: Path) -> list[Path]
             if r.get("margin_N") not in (None, ""):
                 counts["margin"][j, i] += 1
                 sums["margin"][j, i] += float(r["margin_N"])
-        for k in grids:
-            with np.errstate(invalid="ignore"):
-                grids[k] = np.where(counts[k] > 0, sums[k] / np.maximum(counts[k], 1), np.nan)
+        grids = {k: np.where(counts[k] > 0, sums[k] / np.maximum(counts[k], 1), np.nan)
+                 for k in sums}
         for kind, cmap, label in (("margin", "RdYlGn", "holding force - max pull [N]"),
                                   ("safe", "RdYlGn", "fraction of runs that succeed")):
             fig, ax = plt.subplots(figsize=(5.5, 4.2))
