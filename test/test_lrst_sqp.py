@@ -1,5 +1,5 @@
-"""lrst_sqp, LRST's opt-in SQP: its compiled per-sample Jacobian against finite differences
-of its values, and on each HubRobo leg's first swing from the stance (flat, on the rough
+"""lrst_sqp, LRST's opt-in SQP: its compiled rows against LrstProblem's own graph, its
+linearisation against finite differences of them, and on each HubRobo leg's first swing from the stance (flat, on the rough
 asteroid) and the dual-arm step the same optimum as IPOPT wherever it converges, IPOPT's own
 answer wherever it does not. (Not every swing of a planned crawl holds: on its flat lf
 swings the SQP converges to another local optimum, 1 % above IPOPT's; ramp_planner/README.md,
@@ -17,35 +17,93 @@ from ramp_planner.terrain import load_terrain
 ROUGH = "{kind: asteroid, seed: 1, rms_m: 0.003, correlation_m: 0.02}"
 
 
-def test_the_slot_jacobian_is_the_finite_difference_of_the_values(hubrobo):
-    q = hubrobo.stance_q()
-    problem = lrst.lrst_problem(hubrobo, "lh", 100).sqp()
-    start = kinematics.gripper_tasks(hubrobo, q)["lh"] + [0.0, 0.0, 0.01]
+def _sqp_point(robot, limb="lh", n=100):
+    """A swing's SQP problem evaluated at a point away from its optimum: (the SqpProblem,
+    x, LrstProblem's parameters of the point)."""
+    problem = lrst.lrst_problem(robot, limb, n)
+    q = robot.stance_q()
+    start = kinematics.gripper_tasks(robot, q)[limb] + [0.0, 0.0, 0.01]
     goal = start + [0.08, 0.0, 0.0]
-    rot = np.array(hubrobo.base_placement(q).rotation)
-    par = np.r_[start, goal, 1.0, rot.reshape(-1, order="F"), hubrobo.base_placement(q)
-                .translation, 0.1, 0.2, 0.3]
-    a = np.r_[start + [0.0, 0.0, 0.06], goal + [0.0, 0.0, 0.05]]
+    height, period = 0.03, 1.0
+    floor = np.linspace(-0.002, 0.001, n + 1)
+    p = problem.params(start, goal, height, period, q, lrst.LrstWeights(), floor)
+    x = np.r_[start + [0.0, 0.01, 0.06], goal + [0.0, -0.01, 0.05], 0.4, 0.3, 0.05, 0.01, 0.02]
+    sqp = problem.sqp()
+    ev = sqp.evaluate
+    ev.args[0][:], ev.args[1][:] = x, np.r_[p[0:6], p[7:23]]
+    ev.args[2][:], ev.args[3][0] = floor, height
+    return sqp, problem, x, p
+
+
+def _rows(sqp, x):
+    sqp.evaluate.args[0][:] = x
+    res = [r.copy() for r in sqp.evaluate()]
+    return res[0].reshape(-1, 12).T, res[1]
+
+
+def test_the_sqp_rows_are_ipopts_problem(hubrobo):
+    """Every sample's 12 rows and the 4 height rows, against the same quantities from
+    LrstProblem's own (MX) graph: dL/dt, the joint angles, the elbow cosine and the heights
+    of the samples; z(s*) from bezier.evaluate."""
+    from ramp_planner import bezier
+    sqp, problem, x, p = _sqp_point(hubrobo)
+    g, heights = _rows(sqp, x)
+    ldot, phi, c, z = (np.array(v) for v in problem.profile(x, p))
+    lin, ang = sqp.lin, sqp.ang
+    chain = hubrobo.limbs["lh"]
+    floor = p[-101:]
+    start, goal = p[0:3], p[3:6]
+    ctrl = bezier.lrst_control_points(start, goal, x[:3], x[3:6])
+    z_star = float((bezier.evaluate(ctrl, np.array([x[6]]))[0] - start) @ hubrobo.surface_normal)
+    expected = np.vstack([(ldot[lin] ** 2).sum(0) - x[7] ** 2, (ldot[ang] ** 2).sum(0) - x[8] ** 2,
+                          z - z_star, chain.lower[:, None] + 1e-6 - phi,
+                          phi - chain.upper[:, None] + 1e-6, -1 + 1e-4 - c, c - 1 + 1e-4,
+                          floor - z])
+    assert np.allclose(g, expected, rtol=1e-10, atol=1e-12)
+    h = p[6]
+    assert np.allclose(heights, [h - z_star - x[9], z_star - h - x[9],
+                                 h - z.mean() - x[10], z.mean() - h - x[10]], atol=1e-12)
+
+
+def test_the_sqp_linearisation_is_the_finite_difference_of_its_rows(hubrobo):
+    """The working slots' row gradients and the height rows' against central differences of
+    the rows in all 11 variables; the slots' Gauss-Newton Hessian against 2 sum lam J^T J
+    with J the central difference of LrstProblem's dL/dt in a3, a4."""
+    sqp, problem, x, p = _sqp_point(hubrobo)
     count = SLOT_SIZES[0]
-    samples = np.linspace(5, 95, count).astype(int)
-    vj = problem.vj[count]
-    vj.args[0][:], vj.args[2][:] = a, par
-    vj.args[1][:] = problem.basis[samples].transpose(0, 2, 1).reshape(-1)
-    out, jac = (r.copy() for r in vj())
-    nout = problem.nout
-    jac = jac.reshape(count, 6, nout).transpose(2, 0, 1)  # nout x samples x 6
-
-    def values(a):
-        problem.v_all.args[0][:], problem.v_all.args[2][:] = a, par
-        return problem.v_all()[0].reshape(-1, nout).T[:, samples].copy()
-
-    assert np.allclose(values(a), out.reshape(count, nout).T, rtol=1e-12, atol=1e-12)
-    h = 1e-6
+    samples = np.linspace(3, 97, count).astype(int)
+    ev = sqp.evaluate
+    _rows(sqp, x)
+    slot = sqp.slots[count]
+    rng = np.random.default_rng(1)
+    lam_lin, lam_ang = rng.uniform(0, 1, count), rng.uniform(0, 1, count)
+    slot.args[0][:], slot.args[2][:], slot.args[3][:] = x, ev.args[1], ev.res[3]
+    slot.args[1].reshape(count, 24)[:] = sqp.basis_slots[samples]
+    slot.args[4][:], slot.args[5][:] = lam_lin, lam_ang
+    grad, hess = (r.copy() for r in slot())
+    grad = grad.reshape(count, 12, 11)
+    height_grad = ev.res[2].reshape(11, 4).T.copy()
+    step = 1e-6
+    fd = np.zeros((12, 101, 11))
+    fd_heights = np.zeros((4, 11))
+    for j in range(11):
+        e = np.zeros(11)
+        e[j] = step
+        (gp, hp), (gm, hm) = _rows(sqp, x + e), _rows(sqp, x - e)
+        fd[:, :, j] = (gp - gm) / (2 * step)
+        fd_heights[:, j] = (hp - hm) / (2 * step)
+    assert np.allclose(grad, fd[:, samples].transpose(1, 0, 2), rtol=1e-5, atol=1e-7)
+    assert np.allclose(height_grad, fd_heights, rtol=1e-6, atol=1e-8)
+    jac = np.zeros((len(sqp.lin) + len(sqp.ang), count, 6))
     for j in range(6):
-        e = np.zeros(6)
-        e[j] = h
-        fd = (values(a + e) - values(a - e)) / (2 * h)
-        assert np.allclose(jac[:, :, j], fd, rtol=1e-5, atol=1e-6), j
+        e = np.zeros(11)
+        e[j] = step
+        lp, lm = (np.array(problem.profile(x + s * e, p)[0])[:, samples] for s in (1, -1))
+        jac[:, :, j] = (lp - lm) / (2 * step)
+    jl, ja = jac[sqp.lin], jac[sqp.ang]
+    expected = 2 * (np.einsum("k,ikj,ikl->jl", lam_lin, jl, jl)
+                    + np.einsum("k,ikj,ikl->jl", lam_ang, ja, ja))
+    assert np.allclose(hess.reshape(6, 6), expected, rtol=1e-5, atol=1e-8)
 
 
 def _gait_swings(robot, terrain=None):

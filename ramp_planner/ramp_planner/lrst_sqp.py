@@ -9,14 +9,17 @@ s_lin^2 >= |dL_lin/dt_k|^2, s_ang^2 >= |dL_ang/dt_k|^2, z(s*) >= z_k, e >= +-(h 
 e >= +-(h - mean z), and the joint limits, the reach and the floor at every sample), over
 x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
 
-- the per-sample function is compiled with the Bezier basis folded in, so its Jacobian is
-  with respect to (a3, a4) alone (6 columns, not the 27 of the task-space inputs; reverse
-  mode), and it runs on numpy memory in place (casadi.Function.buffer: a call's argument
-  conversions cost several times the compiled work of all 101 samples);
-- every iteration evaluates all samples but linearises only a working set: each row group's
-  local maxima near its bound and NEIGHBOURS samples either side (a minimax is decided by
-  its peaks), in the fewest fixed slots that hold them; the merit and the final check are
-  over every sample, so no row is ever left unchecked;
+- an iteration's work on the samples is compiled C, run on numpy memory in place
+  (casadi.Function.buffer: a call's argument conversions cost several times the compiled
+  work of all 101 samples), in three functions (SqpProblem):
+  - ``evaluate``: every sample's 12 rows (Kind), the height rows and their gradients, the
+    l1 violation, the worst row: at each point the line search tries;
+  - ``working_set``: each row group's local maxima near its bound and NEIGHBOURS samples
+    either side (a minimax is decided by its peaks), once an iteration;
+  - ``slots``: the working samples' row gradients and their Gauss-Newton Hessian, in the
+    fewest fixed slots that hold them, with the Bezier basis folded in, so the Jacobian is
+    in (a3, a4) alone (6 columns, not the 27 of the task-space inputs; reverse mode);
+  the merit and the final check are over every sample, so no row is ever left unchecked;
 - the Hessian is Gauss-Newton's for the momentum rows (2 J^T J weighted by their
   multipliers) plus the exact one of z(s*), made positive definite: near the optimum a
   handful of active rows pins (a3, a4), and the tail converges about quadratically (Powell's
@@ -26,7 +29,9 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
   from the previous QP, built anew where that fails), and a nonmonotone l1-merit line
   search, so that the Maratos effect does not stall the tail;
 - a warm start (lrst.LrstWarmStart) carries the multipliers of the SQP solve it came from:
-  the first Hessian is then the converged one, and a repeated swing takes one iteration.
+  the first Hessian is then the converged one, and a repeated swing takes one iteration;
+- converged: the QP's step from a point inside every row is below STEP_TOL (x is a KKT
+  point; the step is not taken), or the line search's is, at such a point.
 
 A solve that does not converge, or ends with a row violated at any sample, says so (its
 ``status``): lrst.LrstProblem.solve then solves with IPOPT.
@@ -36,6 +41,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from enum import IntEnum
+from math import comb
 from typing import NamedTuple
 
 import casadi as ca
@@ -108,26 +114,103 @@ class SqpSolve:
     multipliers: Multipliers | None = None
 
 
-def sample_functions(sym) -> tuple[ca.Function, ca.Function]:
-    """One sample's (values, values and Jacobian) as functions of (a, B_k, par): a = (a3,
-    a4); B_k the Bernstein weights of the 8 control points for position, velocity and
-    acceleration at the sample (8 x 3); par = (start, goal, T, R_b column-major, p_b, rest).
-    Out: (dL/dt, phi, c) as lrst.sample_function's, and its Jacobian in a."""
+def sample_functions(sym, normal, lower, upper, lin, ang
+                     ) -> tuple[ca.Function, ca.Function]:
+    """One sample's rows and their linearisation, of (x, B_k, par, ...): x = (a3, a4, s*,
+    s_lin, s_ang, e_max, e_mean); B_k the Bernstein weights of the 8 control points for
+    position, velocity and acceleration at the sample (8 x 3); par = (start, goal, T, R_b
+    column-major, p_b, rest).
+
+    - rows(x, B_k, par, floor_k, z(s*)): the 12 rows g <= 0 of Kind at the sample;
+    - slot(x, B_k, par, dz, lam_lin, lam_ang): their gradients in x (11 x 12, a column per
+      row), dz = z(s*)'s gradient in (a3, a4, s*); and the sample's Gauss-Newton Hessian of
+      its momentum rows, 2 lam J^T J of each group (6 x 6, in a3, a4)."""
     from .lrst import sample_function
-    a, bk, par = ca.SX.sym("a", 6), ca.SX.sym("B", 8, 3), ca.SX.sym("par", 22)
+    x, bk, par = ca.SX.sym("x", 11), ca.SX.sym("B", 8, 3), ca.SX.sym("par", 22)
+    a = x[:6]
     start, goal, period = par[0:3], par[3:6], par[6]
     rot, pos, rest = ca.reshape(par[7:16], 3, 3), par[16:19], par[19:22]
     ctrl = bezier.lrst_control_points(start.T, goal.T, a[:3].T, a[3:].T)
-    x = (bk[:, 0].T @ ctrl).T
-    xd = (bk[:, 1].T @ ctrl).T / period
-    xdd = (bk[:, 2].T @ ctrl).T / period ** 2
-    ldot, phi, c = sample_function(sym)(x, xd, xdd, rot, pos, rest)
+    p = (bk[:, 0].T @ ctrl).T
+    pd = (bk[:, 1].T @ ctrl).T / period
+    pdd = (bk[:, 2].T @ ctrl).T / period ** 2
+    ldot, phi, c = sample_function(sym)(p, pd, pdd, rot, pos, rest)
+    z = ca.dot(p - start, ca.DM(normal))
+    floor, zs = ca.SX.sym("floor"), ca.SX.sym("zs")
+    rows = ca.vertcat(ca.sumsqr(ldot[lin]) - x[7] ** 2, ca.sumsqr(ldot[ang]) - x[8] ** 2,
+                      z - zs, ca.DM(lower) - phi, phi - ca.DM(upper),
+                      (-1.0 + REACH_MARGIN) - c, c - (1.0 - REACH_MARGIN), floor - z)
     out = ca.vertcat(ldot, phi, c)
-    # the Jacobian by reverse mode, one sweep per output: fewer operations here than
-    # casadi.jacobian's choice (6 inputs, 10 outputs)
+    # the Jacobian of (dL/dt, phi, c) in a by reverse mode, one sweep per output: fewer
+    # operations here than casadi.jacobian's choice (6 inputs, 10 outputs)
     jac = ca.jtimes(out, a, ca.SX.eye(out.numel()), True).T
-    return (ca.Function("lrst_sqp_v", [a, bk, par], [out]),
-            ca.Function("lrst_sqp_vj", [a, bk, par], [out, jac]))
+    nl = ldot.numel()
+    jl, ja = jac[:nl, :][lin, :], jac[:nl, :][ang, :]
+    jphi, jc = jac[nl:nl + 3, :], jac[nl + 3, :]
+    gz = ca.jacobian(z, a)  # 1 x 6: z is linear in a3, a4
+    dz = ca.SX.sym("dz", 7)
+    lam_lin, lam_ang = ca.SX.sym("lam_lin"), ca.SX.sym("lam_ang")
+
+    def cols(m, at=None, value=None):
+        """m (in a3, a4) widened to x's 11 columns, ``value`` in column ``at``."""
+        tail = ca.SX(m.size1(), 5)
+        if at is not None:
+            tail[:, at - 6] = value
+        return ca.horzcat(m, tail)
+
+    grad = ca.vertcat(cols(2 * ldot[lin].T @ jl, 7, -2 * x[7]),
+                      cols(2 * ldot[ang].T @ ja, 8, -2 * x[8]),
+                      cols(gz - dz[:6].T, 6, -dz[6]),
+                      cols(-jphi), cols(jphi), cols(-jc), cols(jc), cols(-gz))
+    hgn = 2 * (lam_lin * (jl.T @ jl) + lam_ang * (ja.T @ ja))
+    return (ca.Function("lrst_sqp_rows", [x, bk, par, floor, zs],
+                        [ca.densify(rows), ca.sum1(ca.fmax(rows, 0)), ca.sum1(rows)]),
+            ca.Function("lrst_sqp_slot", [x, bk, par, dz, lam_lin, lam_ang],
+                        [ca.densify(grad.T), ca.densify(hgn)]))
+
+
+def height_function(normal, mean_basis) -> ca.Function:
+    """f(x, par, h) -> (z(s*), the four height rows, their gradients (4 x 11), dz (z(s*)'s
+    gradient in a3, a4, s*), its s*-derivative): z(s*) = sum_i B_i(s*) a_i . n - start . n
+    and the mean height from the samples' mean Bernstein weights ``mean_basis`` (8)."""
+    x, par, h = ca.SX.sym("x", 11), ca.SX.sym("par", 22), ca.SX.sym("h")
+    start, goal, s = par[0:3], par[3:6], x[6]
+    n = ca.DM(normal)
+    zn = bezier.lrst_control_points(start.T, goal.T, x[:3].T, x[3:6].T) @ n - ca.dot(start, n)
+    deg = bezier.LRST_DEGREE
+    z_star = sum(float(comb(deg, i)) * s ** i * (1 - s) ** (deg - i) * zn[i]
+                 for i in range(deg + 1))
+    z_mean = ca.dot(ca.DM(mean_basis), zn)
+    heights = ca.vertcat(h - z_star - x[9], z_star - h - x[9],
+                         h - z_mean - x[10], z_mean - h - x[10])
+    dz = ca.jacobian(z_star, x[:7]).T
+    return ca.Function("lrst_sqp_heights", [x, par, h],
+                       [z_star, heights, ca.densify(ca.jacobian(heights, x)), ca.densify(dz),
+                        ca.densify(ca.jacobian(dz, s))])
+
+
+def working_set(g: ca.SX, x: ca.SX) -> ca.SX:
+    """The working set at rows ``g`` (12 x N+1) and x: a 0/1 mask of each kind's local maxima
+    within its band of its bound, and NEIGHBOURS samples either side (the highest sample only
+    for z(s*)'s rows); never the ends, fixed points that a3, a4 move none of the rows of."""
+    n1 = g.size2()
+    bands = ca.vertcat(PEAK_BAND * x[7] ** 2, PEAK_BAND * x[8] ** 2, np.inf,
+                       *[LIMIT_BAND] * 6, *[REACH_BAND] * 2, FLOOR_BAND)
+    inner = g[:, 1:n1 - 1]
+    edge = ca.DM.ones(12, 1) * -np.inf  # the ends, below every sample
+    peaks = ((inner >= -ca.repmat(bands, 1, n1 - 2))
+             * (inner >= ca.horzcat(edge, inner[:, :-1]))  # not below the left neighbour
+             * (inner >= ca.horzcat(inner[:, 1:], edge)))  # nor below the right one
+    z = inner[Kind.ZMAX, :]
+    highest = z >= ca.mmax(z)
+    highest = highest * (ca.cumsum(highest, 1) == 1)  # the first of equal ones
+    peaks = ca.vertcat(peaks[:Kind.ZMAX, :], highest, peaks[Kind.ZMAX + 1:, :])
+    near = peaks
+    for shift in range(1, NEIGHBOURS + 1):
+        none = ca.DM.zeros(12, shift)
+        near = ca.fmax(near, ca.horzcat(none, peaks[:, :-shift]))
+        near = ca.fmax(near, ca.horzcat(peaks[:, shift:], none))
+    return ca.horzcat(ca.DM.zeros(12, 1), near, ca.DM.zeros(12, 1))
 
 
 class SqpProblem:
@@ -136,38 +219,41 @@ class SqpProblem:
 
     def __init__(self, robot: Robot, limb: str, n: int, sym):
         self.robot, self.limb, self.n = robot, limb, n
-        values, with_jac = sample_functions(sym)
-        self.nout = values.size1_out(0)
-        self.nl = self.nout - 4  # momentum rows: 6, or 3 in the plane
-        shared = [0, 2]  # a and par are the same at every sample
-
-        def mapped(f, count):
-            return Buffered(compile_function(f.map(f"{f.name()}_{count}", "serial", count,
-                                                    shared, []), with_jacobian=False))
-
-        self.v_all = mapped(values, n + 1)
-        self.vj = {count: mapped(with_jac, count) for count in SLOT_SIZES}
-
-        s = np.arange(n + 1) / n
-        self.basis = np.stack([bezier.bernstein(bezier.LRST_DEGREE, s, k) for k in (0, 1, 2)],
-                              axis=2)  # (N+1) x 8 x 3
-        # column-major 8 x 3(N+1): sample k's (8 x 3) block at columns 3k..3k+2
-        self.v_all.args[1][:] = self.basis.transpose(0, 2, 1).reshape(-1)
+        n1 = n + 1
+        chain = robot.limbs[limb]
         self.lin, self.ang = row_groups(robot)
         self.normal = robot.surface_normal
-        # the Bernstein weights and their first two s-derivatives as polynomials in s:
-        # bernstein_poly @ s^(0..7) = (B(s), B'(s), B''(s)), 3 x 8 (z(s*) at every iteration)
-        nodes = np.linspace(0.0, 1.0, 8)
-        vander = np.vander(nodes, 8, increasing=True)
-        self.bernstein_poly = np.linalg.solve(vander, np.concatenate(
-            [bezier.bernstein(bezier.LRST_DEGREE, nodes, k) for k in (0, 1, 2)], axis=1)).T
-        b0 = self.basis[:, :, 0]
-        self.gz = np.concatenate([b0[:, 3:4] * self.normal, b0[:, 4:5] * self.normal], axis=1)
-        self.gz_mean = self.gz.mean(0)
-        chain = robot.limbs[limb]
+        s = np.arange(n1) / n
+        self.basis = np.stack([bezier.bernstein(bezier.LRST_DEGREE, s, k) for k in (0, 1, 2)],
+                              axis=2)  # (N+1) x 8 x 3
+        # each sample's 8 x 3 block column-major, as a slot's argument takes it
+        self.basis_slots = self.basis.transpose(0, 2, 1).reshape(n1, 24).copy()
+        rows, slot = sample_functions(sym, self.normal, chain.lower + LIMIT_MARGIN,
+                                      chain.upper - LIMIT_MARGIN, self.lin, self.ang)
+        heights = height_function(self.normal, self.basis[:, :, 0].mean(0))
+        # every sample's rows, the height rows and the merit's terms in one compiled call
+        xs, par, floor, h = (ca.MX.sym("x", 11), ca.MX.sym("par", 22),
+                             ca.MX.sym("floor", 1, n1), ca.MX.sym("h"))
+        z_star, hrows, hgrad, dz, dz_ds = heights(xs, par, h)
+        # the samples' rows, and their l1 violation and sum over the samples (map's sums)
+        g, violation, total = rows.map(f"lrst_sqp_rows_{n1}", "serial", n1, [0, 2, 4], [1, 2])(
+            xs, ca.DM(self.basis_slots.reshape(-1).reshape(8, 3 * n1, order="F")), par, floor,
+            z_star)
+        self.evaluate = Buffered(compile_function(ca.Function(
+            f"lrst_sqp_all_{n1}", [xs, par, floor, h],
+            [g, hrows, hgrad, dz, dz_ds, violation + ca.sum1(ca.fmax(hrows, 0)),
+             total + ca.sum1(hrows)]),  # finite where every row is
+            with_jacobian=False))
+        # the working set, once an iteration (not at every point the line search tries)
+        rows_in, x_in = ca.SX.sym("g", 12, n1), ca.SX.sym("x", 11)
+        self.working_set = Buffered(compile_function(ca.Function(
+            f"lrst_sqp_working_set_{n1}", [rows_in, x_in], [working_set(rows_in, x_in)]),
+            with_jacobian=False))
+        self.slots = {count: Buffered(compile_function(
+            slot.map(f"lrst_sqp_slot_{count}", "serial", count, [0, 2, 3], [1]),
+            with_jacobian=False)) for count in SLOT_SIZES}
         self.lower, self.upper = chain.lower + LIMIT_MARGIN, chain.upper - LIMIT_MARGIN
         self._qp: dict[int, Buffered] = {}  # by the number of rows
-
     def qp(self, rows: int, fresh: bool = False) -> Buffered:
         """The QP of ``rows`` rows. qpOASES hot-starts every call from its memory's last QP,
         which is fast within a solve; from a very different one (another solve's) it can
@@ -179,37 +265,6 @@ class SqpProblem:
                                                "a": ca.Sparsity.dense(rows, 11)},
                     QP_OPTIONS), quiet_first=True)
         return self._qp[rows]
-
-    def rows(self, out: np.ndarray, x: np.ndarray, z: np.ndarray, z_star: float,
-             floor: np.ndarray) -> np.ndarray:
-        """Every kind's row at the samples of ``out`` (nout x k) and ``z``: (12 x k)."""
-        nl = self.nl
-        ldot, phi, c = out[:nl], out[nl:nl + 3], out[nl + 3]
-        return np.vstack([(ldot[self.lin] ** 2).sum(0) - x[7] ** 2,
-                          (ldot[self.ang] ** 2).sum(0) - x[8] ** 2,
-                          z - z_star,
-                          self.lower[:, None] - phi, phi - self.upper[:, None],
-                          (-1.0 + REACH_MARGIN) - c, c - (1.0 - REACH_MARGIN),
-                          floor - z])
-
-    def select(self, g: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """The working set: a (12 x N+1) mask of each kind's local maxima within its band of
-        its bound, and their neighbours (the highest sample only for z(s*)'s rows)."""
-        bands = np.array([PEAK_BAND * x[7] ** 2, PEAK_BAND * x[8] ** 2, np.inf]
-                         + [LIMIT_BAND] * 6 + [REACH_BAND] * 2 + [FLOOR_BAND])[:, None]
-        g = g.copy()
-        g[:, [0, -1]] = -np.inf  # the ends are fixed points: a3, a4 move none of their rows
-        peaks = g >= -bands
-        peaks[:, 1:] &= g[:, 1:] >= g[:, :-1]  # not below the left neighbour
-        peaks[:, :-1] &= g[:, :-1] >= g[:, 1:]  # nor below the right one
-        peaks[Kind.ZMAX] = False
-        peaks[Kind.ZMAX, int(np.argmax(g[Kind.ZMAX]))] = True
-        near = peaks.copy()
-        for shift in range(1, NEIGHBOURS + 1):
-            near[:, shift:] |= peaks[:, :-shift]
-            near[:, :-shift] |= peaks[:, shift:]
-        near[:, [0, -1]] = False
-        return near
 
     def solve(self, x0: np.ndarray, start, goal, height: float, par: np.ndarray,
               weights: np.ndarray, floor: np.ndarray, fixed_angle: bool,
@@ -223,46 +278,35 @@ class SqpProblem:
         ``multipliers``: where the solve starts from another SQP solve's optimum (a warm
         start), that solve's; else each momentum group's weight on its largest row."""
         tic = time.perf_counter()
-        start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-        self.v_all.args[2][:] = par
-        for buffered in self.vj.values():
-            buffered.args[2][:] = par
-        ctrl_fixed = np.array([start, start, start, 0 * start, 0 * start, goal, goal, goal])
-        z0 = (self.basis[:, :, 0] @ ctrl_fixed - start) @ self.normal
+        ev, n1 = self.evaluate, self.n + 1
+        ev.args[1][:], ev.args[2][:], ev.args[3][0] = par, floor, height
+        for slot in self.slots.values():
+            slot.args[2][:] = par
+        # views of the last evaluated point's results: its rows (12 x N+1), the height rows
+        # and their gradients, z(s*)'s gradient and its s*-derivative, the l1 violation and
+        # a sum that is finite where every row is
+        g = ev.res[0].reshape(n1, 12).T
+        heights, height_grad = ev.res[1], ev.res[2].reshape(11, 4).T
+        dz, dz_ds, violation, finite = ev.res[3:7]
+        ws = self.working_set
+        working = ws.res[0].reshape(n1, 12).T
         lbx, ubx = _LBX.copy(), _UBX.copy()
         x = np.array(x0, dtype=float)
         if fixed_angle:  # the planar gripper keeps its ends' angle (LrstProblem's)
             lbx[[2, 5]] = ubx[[2, 5]] = x[[2, 5]]
         gf = np.concatenate((np.zeros(7), weights))
-        n1, nout, normal = self.n + 1, self.nout, self.normal
 
-        def z_star(x):
-            """z(s*), its s*-derivatives 1 and 2, its a-gradient and that of dz/ds*."""
-            ctrl = ctrl_fixed.copy()
-            ctrl[3], ctrl[4] = x[:3], x[3:6]
-            zn = ctrl @ normal
-            b = (self.bernstein_poly @ np.power(x[6], np.arange(8))).reshape(3, 8)
-            return (float(b[0] @ zn - start @ self.normal), float(b[1] @ zn),
-                    float(b[2] @ zn), np.concatenate((b[0, 3] * normal, b[0, 4] * normal)),
-                    np.concatenate((b[1, 3] * normal, b[1, 4] * normal)))
+        def evaluate(x) -> bool:
+            ev.args[0][:] = x
+            ev()
+            return bool(np.isfinite(finite[0]))
 
-        def evaluate(x):
-            """(rows at every sample (12 x N+1), the four height rows, z(s*)'s terms)."""
-            self.v_all.args[0][:] = x[:6]
-            out = self.v_all()[0].reshape(n1, nout).T
-            z = z0 + self.gz @ x[:6]
-            zs = z_star(x)
-            heights = np.array([height - zs[0] - x[9], zs[0] - height - x[9],
-                                height - z.mean() - x[10], z.mean() - height - x[10]])
-            return self.rows(out, x, z, zs[0], floor), heights, zs
+        def worst() -> float:
+            return max(float(g.max()), float(heights.max()))
 
-        def merit(x, g, heights, mu):
-            return float(gf @ x) + mu * float(np.maximum(g, 0).sum()
-                                              + np.maximum(heights, 0).sum())
-
-        g, heights, zs = evaluate(x)
-        if not np.all(np.isfinite(g)):
+        if not evaluate(x):
             return SqpSolve(x, False, "not finite at the start", 0, time.perf_counter() - tic)
+        worst_x = worst()
         if multipliers is not None and len(multipliers.lin) == n1:
             lam_lin, lam_ang = np.array(multipliers.lin), np.array(multipliers.ang)
             lam_z = float(multipliers.z)
@@ -275,35 +319,37 @@ class SqpProblem:
                     lam[int(np.argmax(g[kind]))] = wk / (2 * t)
         mu, merits = 0.0, []
         for it in range(MAX_ITER):
-            mask = self.select(g, x)
+            ws.args[0][:], ws.args[1][:] = ev.res[0], x
+            ws()
+            mask = working > 0.5
             samples = np.flatnonzero(mask.any(0))
-            count = next((c for c in SLOT_SIZES if c >= samples.size), None)
+            k = samples.size
+            count = next((c for c in SLOT_SIZES if c >= k), None)
             rk, ri = np.nonzero(mask[:, samples])  # kind, slot of every working row
             m = rk.size
             rows_n = next((r for r in QP_SIZES if r >= m + 4), None)
             if count is None or rows_n is None:
-                return SqpSolve(x, False, f"working set of {samples.size} samples and {m} "
-                                f"rows beyond the slots", it, time.perf_counter() - tic)
-            vj = self.vj[count]
-            pad = np.concatenate((samples, np.full(count - samples.size, samples[-1])))
-            vj.args[0][:] = x[:6]
-            vj.args[1][:] = self.basis[pad].transpose(0, 2, 1).reshape(-1)
-            out_flat, jac_flat = vj()
-            out = out_flat.reshape(count, nout).T[:, :samples.size]
-            jac = jac_flat.reshape(count, 6, nout).transpose(2, 0, 1)[:, :samples.size]
-            a_rows = self._linearised(x, out, jac, samples, zs)[rk, ri]
-            a = np.zeros((rows_n, 11))
-            a[:m] = a_rows
-            a[m:m + 4] = self._height_rows(zs)
+                return SqpSolve(x, False, f"working set of {k} samples and {m} rows beyond "
+                                f"the slots", it, time.perf_counter() - tic)
+            slot = self.slots[count]
+            slot.args[0][:], slot.args[3][:] = x, dz
+            slot.args[1].reshape(count, 24)[:k] = self.basis_slots[samples]
+            slot.args[1].reshape(count, 24)[k:] = self.basis_slots[samples[-1]]
+            for arg, lam in ((slot.args[4], lam_lin), (slot.args[5], lam_ang)):
+                arg[:k], arg[k:] = lam[samples], 0.0  # padding slots weigh nothing
+            grad, hess_gn = slot()
+            a = np.zeros((rows_n, 11), order="F")
+            a[:m] = grad.reshape(count, 12, 11)[ri, rk]
+            a[m:m + 4] = height_grad
             uba = np.full(rows_n, np.inf)
             uba[:m] = -g[rk, samples[ri]]
             uba[m:m + 4] = -heights
-            hess = self._hessian(x, jac, lam_lin[samples], lam_ang[samples], lam_z, zs)
+            hess = self._hessian(hess_gn, lam_lin[samples].sum(), lam_ang[samples].sum(),
+                                 lam_z, dz_ds)
             for fresh in (False, True):
                 qp = self.qp(rows_n, fresh)
                 for i, value in enumerate((hess, gf, a, -np.inf, uba, lbx - x, ubx - x)):
-                    qp.args[i][:] = np.asarray(value).reshape(-1, order="F") \
-                        if np.ndim(value) else value
+                    qp.args[i][:] = value.reshape(-1, order="F") if np.ndim(value) else value
                 d, _, lam_a, _ = (r.copy() for r in qp())
                 if not qp.failed:
                     break
@@ -312,80 +358,53 @@ class SqpProblem:
                                 time.perf_counter() - tic)
             lam_lin[:] = 0.0
             lam_ang[:] = 0.0
-            np.add.at(lam_lin, samples[ri[rk == Kind.LIN]], lam_a[:m][rk == Kind.LIN])
-            np.add.at(lam_ang, samples[ri[rk == Kind.ANG]], lam_a[:m][rk == Kind.ANG])
+            for lam, kind in ((lam_lin, Kind.LIN), (lam_ang, Kind.ANG)):
+                sel = rk == kind
+                lam[samples[ri[sel]]] = lam_a[:m][sel]  # one row of a kind per sample
             lam_z = float(-lam_a[:m][rk == Kind.ZMAX].sum() - lam_a[m] + lam_a[m + 1])
             mu = max(mu, 1.1 * max(float(np.abs(lam_a[:m + 4]).max()), 1e-3))
-            m0 = merit(x, g, heights, mu)
-            slope = float(gf @ d) - (m0 - float(gf @ x))
+            if float(np.abs(d[:7]).max()) < STEP_TOL and worst_x <= FEAS_TOL:
+                # the QP's step from a point inside every row: x is a KKT point already
+                if trace is not None:
+                    trace.append((float(gf @ x), worst_x, 0.0, 0.0, k))
+                return SqpSolve(x, True, "converged", it + 1, time.perf_counter() - tic,
+                                Multipliers(lam_lin.copy(), lam_ang.copy(), lam_z))
+            linear = float(gf @ x)
+            m0 = linear + mu * float(violation[0])
+            slope = float(gf @ d) - (m0 - linear)
             merits.append(m0)
             reference = max(merits[-4:])
             step = 1.0
             while True:
                 trial = x + step * d
-                g_t, heights_t, zs_t = evaluate(trial)
-                ok = bool(np.all(np.isfinite(g_t)))
-                if (ok and merit(trial, g_t, heights_t, mu) <= reference + 1e-4 * step * slope) \
-                        or step < 1e-3:
+                ok = evaluate(trial)  # the results' views now hold the trial's
+                if (ok and float(gf @ trial) + mu * float(violation[0])
+                        <= reference + 1e-4 * step * slope) or step < 1e-3:
                     break
                 step *= 0.5
             if not ok:
                 return SqpSolve(x, False, "not finite", it + 1, time.perf_counter() - tic)
             moved = float(np.abs(step * d[:7]).max())
-            x, g, heights, zs = trial, g_t, heights_t, zs_t
-            worst = max(float(g.max()), float(heights.max()))
+            x, worst_x = trial, worst()
             if trace is not None:
-                trace.append((float(gf @ x), worst, step, moved, int(samples.size)))
-            if moved < STEP_TOL and worst <= FEAS_TOL:
+                trace.append((float(gf @ x), worst_x, step, moved, k))
+            if moved < STEP_TOL and worst_x <= FEAS_TOL:
                 return SqpSolve(x, True, "converged", it + 1, time.perf_counter() - tic,
                                 Multipliers(lam_lin.copy(), lam_ang.copy(), lam_z))
         return SqpSolve(x, False, f"no convergence in {MAX_ITER} iterations", MAX_ITER,
                         time.perf_counter() - tic)
 
-    def _linearised(self, x, out, jac, samples, zs) -> np.ndarray:
-        """Every kind's row gradient at the slots: (12 x slots x 11)."""
-        nl, lin, ang = self.nl, self.lin, self.ang
-        _, dzs, _, dza, _ = zs
-        k = samples.size
-        grad = np.zeros((12, k, 11))
-        grad[Kind.LIN, :, :6] = 2 * np.einsum("ik,ikj->kj", out[lin], jac[:nl][lin])
-        grad[Kind.LIN, :, 7] = -2 * x[7]
-        grad[Kind.ANG, :, :6] = 2 * np.einsum("ik,ikj->kj", out[ang], jac[:nl][ang])
-        grad[Kind.ANG, :, 8] = -2 * x[8]
-        grad[Kind.ZMAX, :, :6] = self.gz[samples] - dza
-        grad[Kind.ZMAX, :, 6] = -dzs
-        grad[Kind.PHI_LO0:Kind.PHI_LO2 + 1, :, :6] = -jac[nl:nl + 3]
-        grad[Kind.PHI_HI0:Kind.PHI_HI2 + 1, :, :6] = jac[nl:nl + 3]
-        grad[Kind.REACH_LO, :, :6] = -jac[nl + 3]
-        grad[Kind.REACH_HI, :, :6] = jac[nl + 3]
-        grad[Kind.FLOOR, :, :6] = -self.gz[samples]
-        return grad
-
-    def _height_rows(self, zs) -> np.ndarray:
-        """Gradients of h - z(s*) - e_max, z(s*) - h - e_max, h - mean z - e_mean and
-        mean z - h - e_mean."""
-        _, dzs, _, dza, _ = zs
-        a = np.zeros((4, 11))
-        a[0, :6], a[0, 6], a[0, 9] = -dza, -dzs, -1.0
-        a[1, :6], a[1, 6], a[1, 9] = dza, dzs, -1.0
-        a[2, :6], a[2, 10] = -self.gz_mean, -1.0
-        a[3, :6], a[3, 10] = self.gz_mean, -1.0
-        return a
-
-    def _hessian(self, x, jac, lam_lin, lam_ang, lam_z, zs) -> np.ndarray:
-        """Gauss-Newton for the momentum rows, exact for z(s*)'s; made positive definite."""
-        _, _, d2zs, _, d2zsa = zs
-        nl = self.nl
-        jl, ja = jac[:nl][self.lin], jac[:nl][self.ang]
+    @staticmethod
+    def _hessian(hess_gn, lam_lin: float, lam_ang: float, lam_z: float, dz_ds) -> np.ndarray:
+        """Gauss-Newton's for the momentum rows (the slots' sum, and the epigraph variables'
+        by their groups' multiplier sums), exact for z(s*)'s; made positive definite."""
         h = np.zeros((11, 11))
-        h[:6, :6] = 2 * (np.einsum("k,ikj,ikl->jl", lam_lin, jl, jl)
-                         + np.einsum("k,ikj,ikl->jl", lam_ang, ja, ja))
+        h[:6, :6] = hess_gn.reshape(6, 6)
         # the epigraph's -s^2 curves by -2 lambda; its magnitude keeps the QP convex
-        h[7, 7], h[8, 8] = 2 * lam_lin.sum(), 2 * lam_ang.sum()
-        h[6, 6] += lam_z * d2zs
-        h[6, :6] += lam_z * d2zsa
-        h[:6, 6] += lam_z * d2zsa
+        h[7, 7], h[8, 8] = 2 * lam_lin, 2 * lam_ang
+        h[6, 6] += lam_z * dz_ds[6]
+        h[6, :6] += lam_z * dz_ds[:6]
+        h[:6, 6] += lam_z * dz_ds[:6]
         ev, vec = np.linalg.eigh(h)
         ev = np.maximum(ev, 1e-8 * max(1.0, float(np.abs(ev).max())))
         return (vec * ev) @ vec.T
-
