@@ -105,7 +105,9 @@ def _swing_frame(start, goal, normal) -> np.ndarray:
     if np.linalg.norm(d) < 1e-9:  # a swing straight along the normal: any direction
         d = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
     d = d / np.linalg.norm(d)
-    return np.array([d, np.cross(normal, d), normal])
+    side = (normal[1] * d[2] - normal[2] * d[1], normal[2] * d[0] - normal[0] * d[2],
+            normal[0] * d[1] - normal[1] * d[0])  # normal x d (np.cross: 10 us a call)
+    return np.array([d, side, normal])
 
 
 @dataclass(frozen=True)
