@@ -252,7 +252,6 @@ class SqpProblem:
         self.slots = {count: Buffered(compile_function(
             slot.map(f"lrst_sqp_slot_{count}", "serial", count, [0, 2, 3], [1]),
             with_jacobian=False)) for count in SLOT_SIZES}
-        self.lower, self.upper = chain.lower + LIMIT_MARGIN, chain.upper - LIMIT_MARGIN
         self._qp: dict[int, Buffered] = {}  # by the number of rows
     def qp(self, rows: int, fresh: bool = False) -> Buffered:
         """The QP of ``rows`` rows. qpOASES hot-starts every call from its memory's last QP,
