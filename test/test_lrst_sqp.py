@@ -11,7 +11,7 @@ import pytest
 
 from ramp_planner import kinematics, lrst
 from ramp_planner.gait import CrawlGait
-from ramp_planner.lrst_sqp import SLOT_SIZES
+from ramp_planner.lrst_sqp import GN_SLOTS, SLOT_SIZES
 from ramp_planner.terrain import load_terrain
 
 ROUGH = "{kind: asteroid, seed: 1, rms_m: 0.003, correlation_m: 0.02}"
@@ -67,21 +67,27 @@ def test_the_sqp_rows_are_ipopts_problem(hubrobo):
 
 def test_the_sqp_linearisation_is_the_finite_difference_of_its_rows(hubrobo):
     """The working slots' row gradients and the height rows' against central differences of
-    the rows in all 11 variables; the slots' Gauss-Newton Hessian against 2 sum lam J^T J
-    with J the central difference of LrstProblem's dL/dt in a3, a4."""
+    the rows in all 11 variables; the Gauss-Newton Hessian of the samples with a non-zero
+    multiplier (more than one call's GN_SLOTS) against 2 sum lam J^T J, with J the central
+    difference of LrstProblem's dL/dt in a3, a4."""
     sqp, problem, x, p = _sqp_point(hubrobo)
     count = SLOT_SIZES[0]
     samples = np.linspace(3, 97, count).astype(int)
     ev = sqp.evaluate
     _rows(sqp, x)
     slot = sqp.slots[count]
-    rng = np.random.default_rng(1)
-    lam_lin, lam_ang = rng.uniform(0, 1, count), rng.uniform(0, 1, count)
     slot.args[0][:], slot.args[2][:], slot.args[3][:] = x, ev.args[1], ev.res[3]
     slot.args[1].reshape(count, 24)[:] = sqp.basis_slots[samples]
-    slot.args[4][:], slot.args[5][:] = lam_lin, lam_ang
-    grad, hess = (r.copy() for r in slot())
-    grad = grad.reshape(count, 12, 11)
+    grad = slot()[0].reshape(count, 12, 11).copy()
+    rng = np.random.default_rng(1)
+    lam_lin, lam_ang = np.zeros(101), np.zeros(101)
+    hot = samples[rng.choice(count, GN_SLOTS + 4, replace=False)]
+    lam_lin[hot], lam_ang[hot] = rng.uniform(0, 1, hot.size), rng.uniform(0, 1, hot.size)
+    lam_ang[hot[0]] = 0.0  # a sample that pins only one group
+    lam_lin[99] = 1.0  # a multiplier outside the working samples (3 to 97) counts for nothing
+    for f in (sqp.gauss_newton, slot):
+        f.args[2][:] = ev.args[1]
+    hess = sqp._gauss_newton(x, samples, lam_lin, lam_ang)
     height_grad = ev.res[2].reshape(11, 4).T.copy()
     step = 1e-6
     fd = np.zeros((12, 101, 11))
@@ -101,8 +107,8 @@ def test_the_sqp_linearisation_is_the_finite_difference_of_its_rows(hubrobo):
         lp, lm = (np.array(problem.profile(x + s * e, p)[0])[:, samples] for s in (1, -1))
         jac[:, :, j] = (lp - lm) / (2 * step)
     jl, ja = jac[sqp.lin], jac[sqp.ang]
-    expected = 2 * (np.einsum("k,ikj,ikl->jl", lam_lin, jl, jl)
-                    + np.einsum("k,ikj,ikl->jl", lam_ang, ja, ja))
+    expected = 2 * (np.einsum("k,ikj,ikl->jl", lam_lin[samples], jl, jl)
+                    + np.einsum("k,ikj,ikl->jl", lam_ang[samples], ja, ja))
     assert np.allclose(hess.reshape(6, 6), expected, rtol=1e-5, atol=1e-8)
 
 
@@ -199,3 +205,30 @@ def test_a_crawl_warm_starts_every_later_swing_at_ipopts_optimum(hubrobo, ground
         assert (kwargs["warm"].multipliers is not None) == (k >= legs)
         cold = original(*args, **{**kwargs, "warm": None})
         assert result.cost == pytest.approx(cold.cost, rel=1e-4)
+
+
+def test_a_warm_start_is_certified_only_where_it_is_the_optimum(hubrobo):
+    """A warm start from an SQP optimum, for the same swing, is certified in one iteration
+    (its active rows' QP) and stays where it is, with the optimum's multipliers; a start
+    inside every row but above the optimum (s_lin 0.1 % above the largest dL_lin/dt, so no
+    row is within reach of its bound) is not certified: the SQP iterates to the optimum."""
+    import dataclasses
+    q, limb, start, goal, gait = next(_gait_swings(hubrobo))
+    swing = (hubrobo, q, limb, goal, gait.step_height, gait.curve_period)
+    cold = lrst.lrst_swing(*swing, start=start, solver=lrst.LrstSolver.SQP)
+    assert cold.solver == "sqp", cold.status
+    x = np.r_[cold.swing.points[3], cold.swing.points[4]]
+    warm = lrst.lrst_swing(*swing, start=start, warm=cold.warm)
+    assert warm.solver == "sqp" and warm.iterations == 1, warm.status
+    assert np.allclose(np.r_[warm.swing.points[3], warm.swing.points[4]], x, rtol=0, atol=1e-12)
+    for before, after in ((cold.warm.multipliers.lin, warm.warm.multipliers.lin),
+                          (cold.warm.multipliers.ang, warm.warm.multipliers.ang)):
+        assert np.array_equal(before != 0, after != 0)
+        assert np.allclose(after, before, rtol=1e-6, atol=1e-9)
+    s_lin, *others = cold.warm.epigraph
+    moved = dataclasses.replace(cold.warm, epigraph=(1.001 * s_lin, *others))
+    again = lrst.lrst_swing(*swing, start=start, warm=moved)
+    assert again.solver == "sqp" and again.iterations > 1, again.status
+    assert np.allclose(np.r_[again.swing.points[3], again.swing.points[4]], x, rtol=0,
+                       atol=1e-6)
+    assert again.cost == pytest.approx(cold.cost, rel=1e-9)

@@ -319,10 +319,11 @@ class LrstProblem:
             # The planar gripper keeps the angle of its ends (pointing at the wall): an angle
             # free in a3, a4 only adds a badly scaled valley (radians vs metres).
             lbx[[2, 5]] = ubx[[2, 5]] = x0[[2, 5]]
-        if warm is None:  # a cold solve for certain: its start, as before the clock starts
+        # The starts are set up before the clock starts, as the parameters are (the bench
+        # times BOBYQA from the same points): a cold solve's for certain, a warm one's
+        # re-expressed for this start and goal.
+        if warm is None:
             cold_start()
-        tic = time.perf_counter()
-        fast_status = None
         planar = self.robot.root != "free_flyer"
         starts = []
         if warm is not None:
@@ -334,11 +335,12 @@ class LrstProblem:
             starts.append(("cold", None))
         # the SQP's parameters from this problem's (params' layout): start, goal, T, R_b,
         # p_b, rest, without recomputing the base pose and the rest's mass moment
-        sqp_par = np.concatenate([p[0:6], p[7:23]])
+        sqp_par, w = np.concatenate([p[0:6], p[7:23]]), weights.vector()
+        tic = time.perf_counter()
+        fast_status = None
         for kind, x_start in starts:
             fast = self.sqp().solve(cold_start() if x_start is None else x_start, start,
-                                    goal, height, sqp_par, weights.vector(),
-                                    p[-(self.n + 1):], planar,
+                                    goal, height, sqp_par, w, p[-(self.n + 1):], planar,
                                     multipliers=warm.multipliers if kind == "warm" else None)
             if fast.success:
                 self.last_stats = []

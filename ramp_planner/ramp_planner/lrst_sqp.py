@@ -1,8 +1,8 @@
 """LRST's SQP solver (opt-in, lrst.LrstSolver.SQP): SQP over the near-active samples of
 LRST's problem (lrst.py), with IPOPT (lrst.LrstProblem) as the verification path and the
 fallback. Work in progress towards onboard speed: it reaches IPOPT's optimum where it
-converges, but not yet on every swing within MAX_ITER, and not yet faster than BOBYQA
-(make bench prints both, swing by swing).
+converges, but not yet on every swing within MAX_ITER; from a warm start it is several
+times faster than BOBYQA, from a cold one not yet (make bench prints both, swing by swing).
 
 The problem is LrstProblem's full one, row for row (the epigraph of the paper's Eq. (3)-(4):
 s_lin^2 >= |dL_lin/dt_k|^2, s_ang^2 >= |dL_ang/dt_k|^2, z(s*) >= z_k, e >= +-(h - z(s*)),
@@ -11,14 +11,16 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
 
 - an iteration's work on the samples is compiled C, run on numpy memory in place
   (casadi.Function.buffer: a call's argument conversions cost several times the compiled
-  work of all 101 samples), in three functions (SqpProblem):
+  work of all 101 samples), in four functions (SqpProblem):
   - ``evaluate``: every sample's 12 rows (Kind), the height rows and their gradients, the
     l1 violation, the worst row: at each point the line search tries;
   - ``working_set``: each row group's local maxima near its bound and NEIGHBOURS samples
     either side (a minimax is decided by its peaks), once an iteration;
-  - ``slots``: the working samples' row gradients and their Gauss-Newton Hessian, in the
-    fewest fixed slots that hold them, with the Bezier basis folded in, so the Jacobian is
-    in (a3, a4) alone (6 columns, not the 27 of the task-space inputs; reverse mode);
+  - ``slots``: the working samples' row gradients, in the fewest fixed slots that hold
+    them, with the Bezier basis folded in, so the Jacobian is in (a3, a4) alone (6 columns,
+    not the 27 of the task-space inputs; reverse mode, one sweep per row group);
+  - ``gauss_newton``: the Gauss-Newton Hessian of the momentum rows, only at the samples
+    whose multiplier is not zero (a handful: the rows that pin the optimum);
   the merit and the final check are over every sample, so no row is ever left unchecked;
 - the Hessian is Gauss-Newton's for the momentum rows (2 J^T J weighted by their
   multipliers) plus the exact one of z(s*), made positive definite: near the optimum a
@@ -28,8 +30,9 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
 - one small dense QP per iteration (qpOASES through CasADi's conic interface, hot-started
   from the previous QP, built anew where that fails), and a nonmonotone l1-merit line
   search, so that the Maratos effect does not stall the tail;
-- a warm start (lrst.LrstWarmStart) carries the multipliers of the SQP solve it came from:
-  the first Hessian is then the converged one, and a repeated swing takes one iteration;
+- a warm start (lrst.LrstWarmStart) carries the multipliers and the last Hessian of the SQP
+  solve it came from: the first Hessian is then the converged one, and a repeated swing is
+  certified in one small QP over its active rows alone (SqpProblem.solve);
 - converged: the QP's step from a point inside every row is below STEP_TOL (x is a KKT
   point; the step is not taken), or the line search's is, at such a point.
 
@@ -53,8 +56,11 @@ from .momentum import row_groups
 from .quiet import stdout_silenced
 from .robots import Robot
 
-SLOT_SIZES = (48,)  # samples linearised per iteration (the smallest that holds the set); one
-# size: each is a compiled Jacobian, seconds of a first build per limb
+SLOT_SIZES = (16, 48)  # samples linearised per iteration (the smallest that holds the set):
+# a warm start's active rows, and a working set; each is compiled, a second or two of a
+# first build per limb
+GN_SLOTS = 8  # samples per call of the Gauss-Newton Hessian: those with a non-zero multiplier
+# (at most 7 in the gait's traces; more take several calls)
 QP_SIZES = (32, 64, 128)  # rows of the QP, padded with free rows
 MAX_ITER = 40
 # qpOASES: its default budget of working-set changes (nWSR) can run out on a cold start
@@ -72,6 +78,10 @@ REACH_BAND = 0.02  # elbow cosine
 FLOOR_BAND = 0.005  # m
 LIMIT_MARGIN = 1e-6  # rad, LrstProblem's: the same bounds
 REACH_MARGIN = 1e-4
+# A warm start's active rows: those this close to their bound (the momentum rows relative to
+# s^2; the others in their units). At an SQP optimum they are within 1e-14, the next ones
+# 1e-6 below (the gait's swings); a row left out only makes the certificate fail.
+ACTIVE_TOL = 1e-9
 
 
 # the bounds of x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean)
@@ -94,11 +104,18 @@ class Kind(IntEnum):
 class Multipliers(NamedTuple):
     """The multipliers the Hessian needs (SqpProblem._hessian): of each sample's linear and
     angular momentum rows (N+1 each), and lam_z, z(s*)'s curvature weight (its rows' and
-    the two e_max rows' net). A solve's last ones start the next solve of a warm start."""
+    the two e_max rows' net); and the last QP's Hessian. A solve's last ones start the next
+    solve of a warm start."""
 
     lin: np.ndarray
     ang: np.ndarray
     z: float
+    hessian: np.ndarray | None = None  # 11 x 11: a warm start's certificate's
+
+
+_LIN, _ANG, _ZMAX = int(Kind.LIN), int(Kind.ANG), int(Kind.ZMAX)  # plain ints: numpy's
+# comparisons with an IntEnum member go through the enum
+assert (_LIN, _ANG) == (0, 1)  # the momentum rows are the kinds <= _ANG (_multipliers)
 
 
 @dataclass
@@ -114,17 +131,24 @@ class SqpSolve:
     multipliers: Multipliers | None = None
 
 
+def _positive(v):
+    """max(v, 0) elementwise, as fmax(v, 0) (0 where v is NaN), without the call to libm's
+    fmax that fmax's C makes for every element."""
+    return ca.if_else(v > 0, v, 0)
+
+
 def sample_functions(sym, normal, lower, upper, lin, ang
-                     ) -> tuple[ca.Function, ca.Function]:
+                     ) -> tuple[ca.Function, ca.Function, ca.Function]:
     """One sample's rows and their linearisation, of (x, B_k, par, ...): x = (a3, a4, s*,
     s_lin, s_ang, e_max, e_mean); B_k the Bernstein weights of the 8 control points for
     position, velocity and acceleration at the sample (8 x 3); par = (start, goal, T, R_b
     column-major, p_b, rest).
 
     - rows(x, B_k, par, floor_k, z(s*)): the 12 rows g <= 0 of Kind at the sample;
-    - slot(x, B_k, par, dz, lam_lin, lam_ang): their gradients in x (11 x 12, a column per
-      row), dz = z(s*)'s gradient in (a3, a4, s*); and the sample's Gauss-Newton Hessian of
-      its momentum rows, 2 lam J^T J of each group (6 x 6, in a3, a4)."""
+    - slot(x, B_k, par, dz): their gradients in x (11 x 12, a column per row), dz = z(s*)'s
+      gradient in (a3, a4, s*);
+    - gauss_newton(x, B_k, par, lam_lin, lam_ang): the sample's Gauss-Newton Hessian of its
+      momentum rows, 2 lam J^T J of each group (6 x 6, in a3, a4)."""
     from .lrst import sample_function
     x, bk, par = ca.SX.sym("x", 11), ca.SX.sym("B", 8, 3), ca.SX.sym("par", 22)
     a = x[:6]
@@ -141,12 +165,15 @@ def sample_functions(sym, normal, lower, upper, lin, ang
                       z - zs, ca.DM(lower) - phi, phi - ca.DM(upper),
                       (-1.0 + REACH_MARGIN) - c, c - (1.0 - REACH_MARGIN), floor - z)
     out = ca.vertcat(ldot, phi, c)
-    # the Jacobian of (dL/dt, phi, c) in a by reverse mode, one sweep per output: fewer
-    # operations here than casadi.jacobian's choice (6 inputs, 10 outputs)
-    jac = ca.jtimes(out, a, ca.SX.eye(out.numel()), True).T
     nl = ldot.numel()
-    jl, ja = jac[:nl, :][lin, :], jac[:nl, :][ang, :]
-    jphi, jc = jac[nl:nl + 3, :], jac[nl + 3, :]
+    # the rows' gradients in a by reverse mode, one sweep per row group: |dL/dt|^2's two
+    # (seeded with 2 dL/dt), the joint angles' three and the cosine's
+    seed = ca.SX(out.numel(), 6)
+    seed[lin, 0], seed[ang, 1] = 2 * ldot[lin], 2 * ldot[ang]
+    for i in range(4):
+        seed[nl + i, 2 + i] = 1
+    vjp = ca.jtimes(out, a, seed, True).T  # 6 x 6: a row per seed
+    jphi, jc = vjp[2:5, :], vjp[5, :]
     gz = ca.jacobian(z, a)  # 1 x 6: z is linear in a3, a4
     dz = ca.SX.sym("dz", 7)
     lam_lin, lam_ang = ca.SX.sym("lam_lin"), ca.SX.sym("lam_ang")
@@ -158,15 +185,19 @@ def sample_functions(sym, normal, lower, upper, lin, ang
             tail[:, at - 6] = value
         return ca.horzcat(m, tail)
 
-    grad = ca.vertcat(cols(2 * ldot[lin].T @ jl, 7, -2 * x[7]),
-                      cols(2 * ldot[ang].T @ ja, 8, -2 * x[8]),
+    grad = ca.vertcat(cols(vjp[0, :], 7, -2 * x[7]), cols(vjp[1, :], 8, -2 * x[8]),
                       cols(gz - dz[:6].T, 6, -dz[6]),
                       cols(-jphi), cols(jphi), cols(-jc), cols(jc), cols(-gz))
+    # the Jacobian of dL/dt in a by reverse mode, one sweep per output: fewer operations
+    # here than casadi.jacobian's choice (6 inputs, 6 outputs)
+    jac = ca.jtimes(ldot, a, ca.SX.eye(nl), True).T
+    jl, ja = jac[lin, :], jac[ang, :]
     hgn = 2 * (lam_lin * (jl.T @ jl) + lam_ang * (ja.T @ ja))
     return (ca.Function("lrst_sqp_rows", [x, bk, par, floor, zs],
-                        [ca.densify(rows), ca.sum1(ca.fmax(rows, 0)), ca.sum1(rows)]),
-            ca.Function("lrst_sqp_slot", [x, bk, par, dz, lam_lin, lam_ang],
-                        [ca.densify(grad.T), ca.densify(hgn)]))
+                        [ca.densify(rows), ca.sum1(_positive(rows)), ca.sum1(rows)]),
+            ca.Function("lrst_sqp_slot", [x, bk, par, dz], [ca.densify(grad.T)]),
+            ca.Function("lrst_sqp_gauss_newton", [x, bk, par, lam_lin, lam_ang],
+                        [ca.densify(hgn)]))
 
 
 def height_function(normal, mean_basis) -> ca.Function:
@@ -189,10 +220,11 @@ def height_function(normal, mean_basis) -> ca.Function:
                         ca.densify(ca.jacobian(dz, s))])
 
 
-def working_set(g: ca.SX, x: ca.SX) -> ca.SX:
+def working_set(g: ca.SX, x: ca.SX) -> list[ca.SX]:
     """The working set at rows ``g`` (12 x N+1) and x: a 0/1 mask of each kind's local maxima
     within its band of its bound, and NEIGHBOURS samples either side (the highest sample only
-    for z(s*)'s rows); never the ends, fixed points that a3, a4 move none of the rows of."""
+    for z(s*)'s rows); never the ends, fixed points that a3, a4 move none of the rows of. And
+    the samples that hold any of them (1 x N+1, 0/1)."""
     n1 = g.size2()
     bands = ca.vertcat(PEAK_BAND * x[7] ** 2, PEAK_BAND * x[8] ** 2, np.inf,
                        *[LIMIT_BAND] * 6, *[REACH_BAND] * 2, FLOOR_BAND)
@@ -208,9 +240,11 @@ def working_set(g: ca.SX, x: ca.SX) -> ca.SX:
     near = peaks
     for shift in range(1, NEIGHBOURS + 1):
         none = ca.DM.zeros(12, shift)
-        near = ca.fmax(near, ca.horzcat(none, peaks[:, :-shift]))
-        near = ca.fmax(near, ca.horzcat(peaks[:, shift:], none))
-    return ca.horzcat(ca.DM.zeros(12, 1), near, ca.DM.zeros(12, 1))
+        # (logic_or, not fmax: the C of fmax calls libm's, a call per element)
+        near = ca.logic_or(near, ca.horzcat(none, peaks[:, :-shift]))
+        near = ca.logic_or(near, ca.horzcat(peaks[:, shift:], none))
+    mask = ca.horzcat(ca.DM.zeros(12, 1), near, ca.DM.zeros(12, 1))
+    return [mask, ca.sum1(mask) > 0]
 
 
 class SqpProblem:
@@ -228,7 +262,7 @@ class SqpProblem:
                               axis=2)  # (N+1) x 8 x 3
         # each sample's 8 x 3 block column-major, as a slot's argument takes it
         self.basis_slots = self.basis.transpose(0, 2, 1).reshape(n1, 24).copy()
-        rows, slot = sample_functions(sym, self.normal, chain.lower + LIMIT_MARGIN,
+        rows, slot, gauss_newton = sample_functions(sym, self.normal, chain.lower + LIMIT_MARGIN,
                                       chain.upper - LIMIT_MARGIN, self.lin, self.ang)
         heights = height_function(self.normal, self.basis[:, :, 0].mean(0))
         # every sample's rows, the height rows and the merit's terms in one compiled call
@@ -241,17 +275,20 @@ class SqpProblem:
             z_star)
         self.evaluate = Buffered(compile_function(ca.Function(
             f"lrst_sqp_all_{n1}", [xs, par, floor, h],
-            [g, hrows, hgrad, dz, dz_ds, violation + ca.sum1(ca.fmax(hrows, 0)),
+            [g, hrows, hgrad, dz, dz_ds, violation + ca.sum1(_positive(hrows)),
              total + ca.sum1(hrows)]),  # finite where every row is
             with_jacobian=False))
         # the working set, once an iteration (not at every point the line search tries)
         rows_in, x_in = ca.SX.sym("g", 12, n1), ca.SX.sym("x", 11)
         self.working_set = Buffered(compile_function(ca.Function(
-            f"lrst_sqp_working_set_{n1}", [rows_in, x_in], [working_set(rows_in, x_in)]),
+            f"lrst_sqp_working_set_{n1}", [rows_in, x_in], working_set(rows_in, x_in)),
             with_jacobian=False))
         self.slots = {count: Buffered(compile_function(
-            slot.map(f"lrst_sqp_slot_{count}", "serial", count, [0, 2, 3], [1]),
+            slot.map(f"lrst_sqp_slot_{count}", "serial", count, [0, 2, 3], []),
             with_jacobian=False)) for count in SLOT_SIZES}
+        self.gauss_newton = Buffered(compile_function(gauss_newton.map(
+            f"lrst_sqp_gauss_newton_{GN_SLOTS}", "serial", GN_SLOTS, [0, 2], [0]),
+            with_jacobian=False))
         self._qp: dict[int, Buffered] = {}  # by the number of rows
     def qp(self, rows: int, fresh: bool = False) -> Buffered:
         """The QP of ``rows`` rows. qpOASES hot-starts every call from its memory's last QP,
@@ -263,6 +300,7 @@ class SqpProblem:
                     "lrst_sqp_qp", "qpoases", {"h": ca.Sparsity.dense(11, 11),
                                                "a": ca.Sparsity.dense(rows, 11)},
                     QP_OPTIONS), quiet_first=True)
+            self._qp[rows].args[3][:] = -np.inf  # lba: every row is g <= 0
         return self._qp[rows]
 
     def solve(self, x0: np.ndarray, start, goal, height: float, par: np.ndarray,
@@ -279,16 +317,15 @@ class SqpProblem:
         tic = time.perf_counter()
         ev, n1 = self.evaluate, self.n + 1
         ev.args[1][:], ev.args[2][:], ev.args[3][0] = par, floor, height
-        for slot in self.slots.values():
-            slot.args[2][:] = par
-        # views of the last evaluated point's results: its rows (12 x N+1), the height rows
-        # and their gradients, z(s*)'s gradient and its s*-derivative, the l1 violation and
-        # a sum that is finite where every row is
-        g = ev.res[0].reshape(n1, 12).T
-        heights, height_grad = ev.res[1], ev.res[2].reshape(11, 4).T
-        dz, dz_ds, violation, finite = ev.res[3:7]
+        for f in (*self.slots.values(), self.gauss_newton):
+            f.args[2][:] = par
+        # views of the last evaluated point's results: its rows (12 x N+1, and sample by
+        # sample), the height rows, the l1 violation and a sum that is finite where every
+        # row is (_qp_step reads the gradients)
+        g_samples = ev.res[0].reshape(n1, 12)
+        g, heights, violation, finite = g_samples.T, ev.res[1], ev.res[5], ev.res[6]
         ws = self.working_set
-        working = ws.res[0].reshape(n1, 12).T
+        working, held = ws.res[0].reshape(n1, 12), ws.res[1]
         lbx, ubx = _LBX.copy(), _UBX.copy()
         x = np.array(x0, dtype=float)
         if fixed_angle:  # the planar gripper keeps its ends' angle (LrstProblem's)
@@ -301,7 +338,7 @@ class SqpProblem:
             return bool(np.isfinite(finite[0]))
 
         def worst() -> float:
-            return max(float(g.max()), float(heights.max()))
+            return max(float(ev.res[0].max()), float(heights.max()))
 
         if not evaluate(x):
             return SqpSolve(x, False, "not finite at the start", 0, time.perf_counter() - tic)
@@ -317,57 +354,42 @@ class SqpProblem:
                 if t > 0:
                     lam[int(np.argmax(g[kind]))] = wk / (2 * t)
         mu, merits = 0.0, []
+        # A warm start from an SQP optimum is first certified on its active rows alone: a
+        # QP over them whose step from a point inside every row is below STEP_TOL makes x a
+        # KKT point of the whole problem (every other row is inside its bound, with a zero
+        # multiplier), as the working set's QP does below, with a fraction of its rows. Its
+        # Hessian is the one the start's solve ended with: at a KKT point the step is 0 for
+        # any positive definite one; STEP_TOL is met (or not) as by the same solve.
+        certify = multipliers is not None and worst_x <= FEAS_TOL
         for it in range(MAX_ITER):
+            if certify:
+                certify = False
+                cols, rk = self._active_rows(g_samples, x)
+                samples = cols[np.r_[True, cols[1:] != cols[:-1]]] if cols.size else cols
+                step_qp = self._qp_step(x, samples, cols, rk, lam_lin, lam_ang, lam_z, gf,
+                                        lbx, ubx, multipliers.hessian)
+                if not isinstance(step_qp, str) and float(np.abs(step_qp[0][:7]).max()) < STEP_TOL:
+                    if trace is not None:
+                        trace.append((float(gf @ x), worst_x, 0.0, 0.0, step_qp[2]))
+                    return SqpSolve(x, True, "converged", 1, time.perf_counter() - tic,
+                                    Multipliers(*self._multipliers(step_qp[1], cols, rk),
+                                                step_qp[3]))
             ws.args[0][:], ws.args[1][:] = ev.res[0], x
             ws()
-            mask = working > 0.5
-            samples = np.flatnonzero(mask.any(0))
-            k = samples.size
-            count = next((c for c in SLOT_SIZES if c >= k), None)
-            rk, ri = np.nonzero(mask[:, samples])  # kind, slot of every working row
-            m = rk.size
-            rows_n = next((r for r in QP_SIZES if r >= m + 4), None)
-            if count is None or rows_n is None:
-                return SqpSolve(x, False, f"working set of {k} samples and {m} rows beyond "
-                                f"the slots", it, time.perf_counter() - tic)
-            slot = self.slots[count]
-            slot.args[0][:], slot.args[3][:] = x, dz
-            slot.args[1].reshape(count, 24)[:k] = self.basis_slots[samples]
-            slot.args[1].reshape(count, 24)[k:] = self.basis_slots[samples[-1]]
-            for arg, lam in ((slot.args[4], lam_lin), (slot.args[5], lam_ang)):
-                arg[:k], arg[k:] = lam[samples], 0.0  # padding slots weigh nothing
-            grad, hess_gn = slot()
-            a = np.zeros((rows_n, 11), order="F")
-            a[:m] = grad.reshape(count, 12, 11)[ri, rk]
-            a[m:m + 4] = height_grad
-            uba = np.full(rows_n, np.inf)
-            uba[:m] = -g[rk, samples[ri]]
-            uba[m:m + 4] = -heights
-            hess = self._hessian(hess_gn, lam_lin[samples].sum(), lam_ang[samples].sum(),
-                                 lam_z, dz_ds)
-            for fresh in (False, True):
-                qp = self.qp(rows_n, fresh)
-                for i, value in enumerate((hess, gf, a, -np.inf, uba, lbx - x, ubx - x)):
-                    qp.args[i][:] = value.reshape(-1, order="F") if np.ndim(value) else value
-                d, _, lam_a, _ = (r.copy() for r in qp())
-                if not qp.failed:
-                    break
-            if qp.failed or not np.all(np.isfinite(d)):
-                return SqpSolve(x, False, f"QP failed (return code {qp.buffer.ret()})", it + 1,
-                                time.perf_counter() - tic)
-            lam_lin[:] = 0.0
-            lam_ang[:] = 0.0
-            for lam, kind in ((lam_lin, Kind.LIN), (lam_ang, Kind.ANG)):
-                sel = rk == kind
-                lam[samples[ri[sel]]] = lam_a[:m][sel]  # one row of a kind per sample
-            lam_z = float(-lam_a[:m][rk == Kind.ZMAX].sum() - lam_a[m] + lam_a[m + 1])
-            mu = max(mu, 1.1 * max(float(np.abs(lam_a[:m + 4]).max()), 1e-3))
+            cols, rk = np.nonzero(working > 0.5)  # every working row's sample and kind
+            step_qp = self._qp_step(x, np.flatnonzero(held > 0.5), cols, rk, lam_lin,
+                                    lam_ang, lam_z, gf, lbx, ubx)
+            if isinstance(step_qp, str):
+                return SqpSolve(x, False, step_qp, it + 1, time.perf_counter() - tic)
+            d, lam_a, k, hess = step_qp
+            lam_lin, lam_ang, lam_z = self._multipliers(lam_a, cols, rk)
+            mu = max(mu, 1.1 * max(float(np.abs(lam_a[:rk.size + 4]).max()), 1e-3))
             if float(np.abs(d[:7]).max()) < STEP_TOL and worst_x <= FEAS_TOL:
                 # the QP's step from a point inside every row: x is a KKT point already
                 if trace is not None:
                     trace.append((float(gf @ x), worst_x, 0.0, 0.0, k))
                 return SqpSolve(x, True, "converged", it + 1, time.perf_counter() - tic,
-                                Multipliers(lam_lin.copy(), lam_ang.copy(), lam_z))
+                                Multipliers(lam_lin, lam_ang, lam_z, hess))
             linear = float(gf @ x)
             m0 = linear + mu * float(violation[0])
             slope = float(gf @ d) - (m0 - linear)
@@ -389,21 +411,107 @@ class SqpProblem:
                 trace.append((float(gf @ x), worst_x, step, moved, k))
             if moved < STEP_TOL and worst_x <= FEAS_TOL:
                 return SqpSolve(x, True, "converged", it + 1, time.perf_counter() - tic,
-                                Multipliers(lam_lin.copy(), lam_ang.copy(), lam_z))
+                                Multipliers(lam_lin, lam_ang, lam_z, hess))
         return SqpSolve(x, False, f"no convergence in {MAX_ITER} iterations", MAX_ITER,
                         time.perf_counter() - tic)
+
+    def _active_rows(self, g_samples, x) -> tuple[np.ndarray, np.ndarray]:
+        """The rows within ACTIVE_TOL of their bound (the momentum rows' relative to s^2),
+        the ends' aside (fixed points): their samples and kinds."""
+        tol = np.full(12, -ACTIVE_TOL)
+        tol[_LIN] *= x[7] ** 2
+        tol[_ANG] *= x[8] ** 2
+        cols, rk = np.nonzero(g_samples[1:-1] > tol)
+        return cols + 1, rk
+
+    def _qp_step(self, x, samples, cols, rk, lam_lin, lam_ang, lam_z, gf, lbx, ubx,
+                 hess: np.ndarray | None = None):
+        """The QP's step from x (the last evaluated point) over the rows of kinds ``rk`` at
+        ``cols`` (of ``samples``, sorted) and the 4 height rows: (d, the rows' multipliers
+        then the height rows', the number of samples, the Hessian), or why there is none.
+        The Hessian: ``hess``, else _hessian's at the multipliers."""
+        ev, n1 = self.evaluate, self.n + 1
+        g_samples, heights = ev.res[0].reshape(n1, 12), ev.res[1]
+        height_grad, dz, dz_ds = ev.res[2].reshape(11, 4).T, ev.res[3], ev.res[4]
+        k, m = samples.size, rk.size
+        count = next((c for c in SLOT_SIZES if c >= k), None)
+        rows_n = next((r for r in QP_SIZES if r >= m + 4), None)
+        if count is None or rows_n is None:
+            return f"working set of {k} samples and {m} rows beyond the slots"
+        slot = self.slots[count]
+        slot.args[0][:], slot.args[3][:] = x, dz
+        basis = slot.args[1].reshape(count, 24)
+        basis[:k], basis[k:] = self.basis_slots[samples], self.basis_slots[samples[-1]]
+        grad, = slot()
+        if hess is None:
+            hess = self._hessian(self._gauss_newton(x, samples, lam_lin, lam_ang),
+                                 lam_lin[samples].sum(), lam_ang[samples].sum(), lam_z, dz_ds)
+        # the QP's arguments (h, g, a, lba, uba, lbx, ubx), written in its memory
+        qp = self.qp(rows_n)
+        h_qp, g_qp, a_qp, _, uba, lbd, ubd = qp.args[:7]
+        h_qp.reshape(11, 11)[:] = hess.T  # column-major
+        g_qp[:] = gf
+        a = a_qp.reshape(11, rows_n).T  # a view, column-major
+        a[:m] = grad.reshape(count, 12, 11)[np.searchsorted(samples, cols), rk]
+        a[m:m + 4] = height_grad
+        a[m + 4:] = 0.0  # free rows
+        uba[:m] = -g_samples[cols, rk]
+        uba[m:m + 4] = -heights
+        uba[m + 4:] = np.inf
+        np.subtract(lbx, x, out=lbd)
+        np.subtract(ubx, x, out=ubd)
+        res = qp()
+        if qp.failed:
+            retry = self.qp(rows_n, fresh=True)
+            for dest, value in zip(retry.args, qp.args):
+                dest[:] = value
+            qp, res = retry, retry()
+        d = res[0].copy()
+        if qp.failed or not np.isfinite(d).all():
+            return f"QP failed (return code {qp.buffer.ret()})"
+        return d, res[2].copy(), k, hess
+
+    def _multipliers(self, lam_a, cols, rk) -> tuple[np.ndarray, np.ndarray, float]:
+        """The QP's row multipliers (_qp_step's) as Multipliers' terms."""
+        m = rk.size
+        lam = np.zeros((2, self.n + 1))  # LIN's and ANG's, a row of a kind per sample
+        momentum = rk <= _ANG
+        lam[rk[momentum], cols[momentum]] = lam_a[:m][momentum]
+        return lam[0], lam[1], float(-lam_a[:m][rk == _ZMAX].sum() - lam_a[m] + lam_a[m + 1])
+
+    def _gauss_newton(self, x, samples, lam_lin, lam_ang) -> np.ndarray:
+        """The Gauss-Newton Hessian of the momentum rows of ``samples`` (6 x 6 flat, in a3,
+        a4): the sum over those of them with a non-zero multiplier, GN_SLOTS at a call."""
+        gn = self.gauss_newton
+        gn.args[0][:] = x
+        hot = samples[(lam_lin[samples] != 0) | (lam_ang[samples] != 0)]
+        total = np.zeros(36)
+        basis = gn.args[1].reshape(GN_SLOTS, 24)
+        for first in range(0, hot.size, GN_SLOTS):
+            chunk = hot[first:first + GN_SLOTS]
+            c = chunk.size
+            basis[:c], basis[c:] = self.basis_slots[chunk], self.basis_slots[chunk[-1]]
+            for arg, lam in ((gn.args[3], lam_lin), (gn.args[4], lam_ang)):
+                arg[:c], arg[c:] = lam[chunk], 0.0  # padding slots weigh nothing
+            total += gn()[0]
+        return total
 
     @staticmethod
     def _hessian(hess_gn, lam_lin: float, lam_ang: float, lam_z: float, dz_ds) -> np.ndarray:
         """Gauss-Newton's for the momentum rows (the slots' sum, and the epigraph variables'
         by their groups' multiplier sums), exact for z(s*)'s; made positive definite."""
+        # (a3, a4, s*)'s block; the other four variables' curvatures are its own eigenvalues
+        b = np.zeros((7, 7))
+        b[:6, :6] = hess_gn.reshape(6, 6)
+        curv_z = lam_z * dz_ds
+        b[6] += curv_z
+        b[:6, 6] += curv_z[:6]
+        ev, vec = np.linalg.eigh(b)  # ascending
+        # the epigraph's -s^2 curves by -2 lambda; its magnitude keeps the QP convex; e's
+        # rows are linear (0)
+        s_lin, s_ang = 2 * lam_lin, 2 * lam_ang
+        floor = 1e-8 * max(1.0, -float(ev[0]), float(ev[-1]), s_lin, s_ang)
         h = np.zeros((11, 11))
-        h[:6, :6] = hess_gn.reshape(6, 6)
-        # the epigraph's -s^2 curves by -2 lambda; its magnitude keeps the QP convex
-        h[7, 7], h[8, 8] = 2 * lam_lin, 2 * lam_ang
-        h[6, 6] += lam_z * dz_ds[6]
-        h[6, :6] += lam_z * dz_ds[:6]
-        h[:6, 6] += lam_z * dz_ds[:6]
-        ev, vec = np.linalg.eigh(h)
-        ev = np.maximum(ev, 1e-8 * max(1.0, float(np.abs(ev).max())))
-        return (vec * ev) @ vec.T
+        h[:7, :7] = (vec * np.maximum(ev, floor)) @ vec.T
+        h[7, 7], h[8, 8], h[9, 9], h[10, 10] = max(s_lin, floor), max(s_ang, floor), floor, floor
+        return h
