@@ -1,9 +1,9 @@
 """lrst_sqp, LRST's opt-in SQP: its compiled rows against LrstProblem's own graph, its
-linearisation against finite differences of them, and on each HubRobo leg's first swing from the stance (flat, on the rough
-asteroid) and the dual-arm step the same optimum as IPOPT wherever it converges, IPOPT's own
-answer wherever it does not. (Not every swing of a planned crawl holds: on its flat lf
-swings the SQP converges to another local optimum, 1 % above IPOPT's; ramp_planner/README.md,
-"Bench".)"""
+linearisation against finite differences of them, a warm start's certificate, and on each
+HubRobo leg's first swing from the stance (flat, on the rough asteroid) and the dual-arm
+step the same optimum as IPOPT wherever it converges, IPOPT's own answer wherever it does
+not. (Not every swing of a planned crawl holds: on its flat lf swings the SQP converges to
+another local optimum, 1 % above IPOPT's; ramp_planner/README.md, "Bench".)"""
 import warnings
 
 import numpy as np
@@ -207,28 +207,47 @@ def test_a_crawl_warm_starts_every_later_swing_at_ipopts_optimum(hubrobo, ground
         assert result.cost == pytest.approx(cold.cost, rel=1e-4)
 
 
-def test_a_warm_start_is_certified_only_where_it_is_the_optimum(hubrobo):
-    """A warm start from an SQP optimum, for the same swing, is certified in one iteration
-    (its active rows' QP) and stays where it is, with the optimum's multipliers; a start
-    inside every row but above the optimum (s_lin 0.1 % above the largest dL_lin/dt, so no
-    row is within reach of its bound) is not certified: the SQP iterates to the optimum."""
+def test_a_warm_start_is_certified_only_where_it_is_the_optimum(hubrobo, monkeypatch):
+    """A warm start from an SQP optimum, for the same swing, is certified on its active rows
+    (the working set is never built) and stays where it is, with the optimum's multipliers.
+    Starts inside every row but above the optimum (s_lin, or s_lin and s_ang, 0.1 % above
+    the largest momentum rates: those rows are no longer within reach of their bound) are
+    not: the SQP iterates back to the optimum, epigraph variables included."""
     import dataclasses
     q, limb, start, goal, gait = next(_gait_swings(hubrobo))
     swing = (hubrobo, q, limb, goal, gait.step_height, gait.curve_period)
     cold = lrst.lrst_swing(*swing, start=start, solver=lrst.LrstSolver.SQP)
     assert cold.solver == "sqp", cold.status
     x = np.r_[cold.swing.points[3], cold.swing.points[4]]
+    sqp = lrst.lrst_problem(hubrobo, limb, lrst.n_samples(gait.curve_period)).sqp()
+
+    class Counted:
+        """The working set, its calls counted."""
+
+        def __init__(self, f):
+            self.f, self.args, self.res, self.calls = f, f.args, f.res, 0
+
+        def __call__(self):
+            self.calls += 1
+            return self.f()
+
+    counted = Counted(sqp.working_set)
+    monkeypatch.setattr(sqp, "working_set", counted)
     warm = lrst.lrst_swing(*swing, start=start, warm=cold.warm)
     assert warm.solver == "sqp" and warm.iterations == 1, warm.status
+    assert "certified" in warm.status and counted.calls == 0
     assert np.allclose(np.r_[warm.swing.points[3], warm.swing.points[4]], x, rtol=0, atol=1e-12)
     for before, after in ((cold.warm.multipliers.lin, warm.warm.multipliers.lin),
                           (cold.warm.multipliers.ang, warm.warm.multipliers.ang)):
         assert np.array_equal(before != 0, after != 0)
         assert np.allclose(after, before, rtol=1e-6, atol=1e-9)
-    s_lin, *others = cold.warm.epigraph
-    moved = dataclasses.replace(cold.warm, epigraph=(1.001 * s_lin, *others))
-    again = lrst.lrst_swing(*swing, start=start, warm=moved)
-    assert again.solver == "sqp" and again.iterations > 1, again.status
-    assert np.allclose(np.r_[again.swing.points[3], again.swing.points[4]], x, rtol=0,
-                       atol=1e-6)
-    assert again.cost == pytest.approx(cold.cost, rel=1e-9)
+    s_lin, s_ang, *heights = cold.warm.epigraph
+    for epigraph in ((1.001 * s_lin, s_ang, *heights), (1.001 * s_lin, 1.001 * s_ang, *heights)):
+        moved = dataclasses.replace(cold.warm, epigraph=epigraph)
+        again = lrst.lrst_swing(*swing, start=start, warm=moved)
+        assert again.solver == "sqp" and "certified" not in again.status, again.status
+        assert again.iterations > 1
+        assert np.allclose(np.r_[again.swing.points[3], again.swing.points[4]], x, rtol=0,
+                           atol=1e-6)
+        assert np.allclose(again.warm.epigraph[:2], (s_lin, s_ang), rtol=1e-6, atol=0)
+        assert again.cost == pytest.approx(cold.cost, rel=1e-9)

@@ -113,6 +113,12 @@ class Multipliers(NamedTuple):
     hessian: np.ndarray | None = None  # 11 x 11: a warm start's certificate's
 
 
+def _still(d: np.ndarray) -> bool:
+    """A step below STEP_TOL in every variable (a3, a4 and s* alone would leave a slack
+    epigraph variable unseen)."""
+    return float(np.abs(d).max()) < STEP_TOL
+
+
 _LIN, _ANG, _ZMAX = int(Kind.LIN), int(Kind.ANG), int(Kind.ZMAX)  # plain ints: numpy's
 # comparisons with an IntEnum member go through the enum
 assert (_LIN, _ANG) == (0, 1)  # the momentum rows are the kinds <= _ANG (_multipliers)
@@ -289,19 +295,21 @@ class SqpProblem:
         self.gauss_newton = Buffered(compile_function(gauss_newton.map(
             f"lrst_sqp_gauss_newton_{GN_SLOTS}", "serial", GN_SLOTS, [0, 2], [0]),
             with_jacobian=False))
-        self._qp: dict[int, Buffered] = {}  # by the number of rows
-    def qp(self, rows: int, fresh: bool = False) -> Buffered:
-        """The QP of ``rows`` rows. qpOASES hot-starts every call from its memory's last QP,
-        which is fast within a solve; from a very different one (another solve's) it can
-        fail (return code 1): then ``fresh`` builds a new one, which starts cold."""
-        if fresh or rows not in self._qp:
+        self._qp: dict[tuple[str, int], Buffered] = {}  # by memory and number of rows
+    def qp(self, rows: int, fresh: bool = False, memory: str = "working set") -> Buffered:
+        """The QP of ``rows`` rows in ``memory`` (the working set's, the certificate's).
+        qpOASES hot-starts every call from its memory's last QP, which is fast within a
+        solve; from a very different one (another solve's) it can fail (return code 1):
+        then ``fresh`` builds a new one, which starts cold."""
+        key = (memory, rows)
+        if fresh or key not in self._qp:
             with stdout_silenced():  # qpOASES' banner, printed from C++ at its set-up
-                self._qp[rows] = Buffered(ca.conic(
+                self._qp[key] = Buffered(ca.conic(
                     "lrst_sqp_qp", "qpoases", {"h": ca.Sparsity.dense(11, 11),
                                                "a": ca.Sparsity.dense(rows, 11)},
                     QP_OPTIONS), quiet_first=True)
-            self._qp[rows].args[3][:] = -np.inf  # lba: every row is g <= 0
-        return self._qp[rows]
+            self._qp[key].args[3][:] = -np.inf  # lba: every row is g <= 0
+        return self._qp[key]
 
     def solve(self, x0: np.ndarray, start, goal, height: float, par: np.ndarray,
               weights: np.ndarray, floor: np.ndarray, fixed_angle: bool,
@@ -313,7 +321,8 @@ class SqpProblem:
         ``floor`` the N+1 floors of LrstProblem.params. ``trace`` (a list) gets each
         iteration's (cost, worst row, line-search step, move, working samples).
         ``multipliers``: where the solve starts from another SQP solve's optimum (a warm
-        start), that solve's; else each momentum group's weight on its largest row."""
+        start), that solve's (and its last Hessian, for the certificate of the start on its
+        active rows); else each momentum group's weight on its largest row."""
         tic = time.perf_counter()
         ev, n1 = self.evaluate, self.n + 1
         ev.args[1][:], ev.args[2][:], ev.args[3][0] = par, floor, height
@@ -343,7 +352,8 @@ class SqpProblem:
         if not evaluate(x):
             return SqpSolve(x, False, "not finite at the start", 0, time.perf_counter() - tic)
         worst_x = worst()
-        if multipliers is not None and len(multipliers.lin) == n1:
+        warm = multipliers is not None and len(multipliers.lin) == n1
+        if warm:
             lam_lin, lam_ang = np.array(multipliers.lin), np.array(multipliers.ang)
             lam_z = float(multipliers.z)
         else:
@@ -354,26 +364,33 @@ class SqpProblem:
                 if t > 0:
                     lam[int(np.argmax(g[kind]))] = wk / (2 * t)
         mu, merits = 0.0, []
+
+        def converged(it, k, lams, hess, status="converged") -> SqpSolve:
+            if trace is not None:
+                trace.append((float(gf @ x), worst_x, 0.0, 0.0, k))
+            return SqpSolve(x, True, status, it + 1, time.perf_counter() - tic,
+                            Multipliers(*lams, hess))
+
         # A warm start from an SQP optimum is first certified on its active rows alone: a
-        # QP over them whose step from a point inside every row is below STEP_TOL makes x a
-        # KKT point of the whole problem (every other row is inside its bound, with a zero
-        # multiplier), as the working set's QP does below, with a fraction of its rows. Its
-        # Hessian is the one the start's solve ended with: at a KKT point the step is 0 for
-        # any positive definite one; STEP_TOL is met (or not) as by the same solve.
-        certify = multipliers is not None and worst_x <= FEAS_TOL
+        # QP over them whose step from a point inside every row is 0 (below STEP_TOL in
+        # every variable) makes x a KKT point of the whole problem (every other row is
+        # inside its bound, with a zero multiplier), as the working set's QP does below,
+        # with a fraction of its rows. Its Hessian is the one the start's solve ended with
+        # (in that swing's coordinates: at a KKT point the step is 0 for any positive
+        # definite one), in a QP memory of its own.
+        certify = warm and worst_x <= FEAS_TOL
         for it in range(MAX_ITER):
             if certify:
                 certify = False
                 cols, rk = self._active_rows(g_samples, x)
-                samples = cols[np.r_[True, cols[1:] != cols[:-1]]] if cols.size else cols
-                step_qp = self._qp_step(x, samples, cols, rk, lam_lin, lam_ang, lam_z, gf,
-                                        lbx, ubx, multipliers.hessian)
-                if not isinstance(step_qp, str) and float(np.abs(step_qp[0][:7]).max()) < STEP_TOL:
-                    if trace is not None:
-                        trace.append((float(gf @ x), worst_x, 0.0, 0.0, step_qp[2]))
-                    return SqpSolve(x, True, "converged", 1, time.perf_counter() - tic,
-                                    Multipliers(*self._multipliers(step_qp[1], cols, rk),
-                                                step_qp[3]))
+                if cols.size:
+                    samples = cols[np.r_[True, cols[1:] != cols[:-1]]]  # cols are sorted
+                    step_qp = self._qp_step(x, samples, cols, rk, lam_lin, lam_ang, lam_z,
+                                            gf, lbx, ubx, multipliers.hessian, "certificate")
+                    if not isinstance(step_qp, str) and _still(step_qp[0]):
+                        _, lam_a, k, hess = step_qp
+                        return converged(it, k, self._multipliers(lam_a, cols, rk), hess,
+                                         "converged (certified on its active rows)")
             ws.args[0][:], ws.args[1][:] = ev.res[0], x
             ws()
             cols, rk = np.nonzero(working > 0.5)  # every working row's sample and kind
@@ -384,12 +401,9 @@ class SqpProblem:
             d, lam_a, k, hess = step_qp
             lam_lin, lam_ang, lam_z = self._multipliers(lam_a, cols, rk)
             mu = max(mu, 1.1 * max(float(np.abs(lam_a[:rk.size + 4]).max()), 1e-3))
-            if float(np.abs(d[:7]).max()) < STEP_TOL and worst_x <= FEAS_TOL:
+            if _still(d) and worst_x <= FEAS_TOL:
                 # the QP's step from a point inside every row: x is a KKT point already
-                if trace is not None:
-                    trace.append((float(gf @ x), worst_x, 0.0, 0.0, k))
-                return SqpSolve(x, True, "converged", it + 1, time.perf_counter() - tic,
-                                Multipliers(lam_lin, lam_ang, lam_z, hess))
+                return converged(it, k, (lam_lin, lam_ang, lam_z), hess)
             linear = float(gf @ x)
             m0 = linear + mu * float(violation[0])
             slope = float(gf @ d) - (m0 - linear)
@@ -409,7 +423,7 @@ class SqpProblem:
             x, worst_x = trial, worst()
             if trace is not None:
                 trace.append((float(gf @ x), worst_x, step, moved, k))
-            if moved < STEP_TOL and worst_x <= FEAS_TOL:
+            if _still(step * d) and worst_x <= FEAS_TOL:
                 return SqpSolve(x, True, "converged", it + 1, time.perf_counter() - tic,
                                 Multipliers(lam_lin, lam_ang, lam_z, hess))
         return SqpSolve(x, False, f"no convergence in {MAX_ITER} iterations", MAX_ITER,
@@ -421,15 +435,16 @@ class SqpProblem:
         tol = np.full(12, -ACTIVE_TOL)
         tol[_LIN] *= x[7] ** 2
         tol[_ANG] *= x[8] ** 2
-        cols, rk = np.nonzero(g_samples[1:-1] > tol)
+        cols, rk = np.nonzero(g_samples[1:-1] >= tol)
         return cols + 1, rk
 
     def _qp_step(self, x, samples, cols, rk, lam_lin, lam_ang, lam_z, gf, lbx, ubx,
-                 hess: np.ndarray | None = None):
+                 hess: np.ndarray | None = None, memory: str = "working set"):
         """The QP's step from x (the last evaluated point) over the rows of kinds ``rk`` at
         ``cols`` (of ``samples``, sorted) and the 4 height rows: (d, the rows' multipliers
         then the height rows', the number of samples, the Hessian), or why there is none.
-        The Hessian: ``hess``, else _hessian's at the multipliers."""
+        The Hessian: ``hess``, else _hessian's at the multipliers. ``memory``: whose qpOASES
+        memory (hot start) the QP is solved in."""
         ev, n1 = self.evaluate, self.n + 1
         g_samples, heights = ev.res[0].reshape(n1, 12), ev.res[1]
         height_grad, dz, dz_ds = ev.res[2].reshape(11, 4).T, ev.res[3], ev.res[4]
@@ -447,7 +462,7 @@ class SqpProblem:
             hess = self._hessian(self._gauss_newton(x, samples, lam_lin, lam_ang),
                                  lam_lin[samples].sum(), lam_ang[samples].sum(), lam_z, dz_ds)
         # the QP's arguments (h, g, a, lba, uba, lbx, ubx), written in its memory
-        qp = self.qp(rows_n)
+        qp = self.qp(rows_n, memory=memory)
         h_qp, g_qp, a_qp, _, uba, lbd, ubd = qp.args[:7]
         h_qp.reshape(11, 11)[:] = hess.T  # column-major
         g_qp[:] = gf
@@ -462,7 +477,7 @@ class SqpProblem:
         np.subtract(ubx, x, out=ubd)
         res = qp()
         if qp.failed:
-            retry = self.qp(rows_n, fresh=True)
+            retry = self.qp(rows_n, fresh=True, memory=memory)
             for dest, value in zip(retry.args, qp.args):
                 dest[:] = value
             qp, res = retry, retry()
@@ -498,8 +513,8 @@ class SqpProblem:
 
     @staticmethod
     def _hessian(hess_gn, lam_lin: float, lam_ang: float, lam_z: float, dz_ds) -> np.ndarray:
-        """Gauss-Newton's for the momentum rows (the slots' sum, and the epigraph variables'
-        by their groups' multiplier sums), exact for z(s*)'s; made positive definite."""
+        """Gauss-Newton's for the momentum rows (_gauss_newton's sum, and the epigraph
+        variables' by their groups' multiplier sums), exact for z(s*)'s; made positive definite."""
         # (a3, a4, s*)'s block; the other four variables' curvatures are its own eigenvalues
         b = np.zeros((7, 7))
         b[:6, :6] = hess_gn.reshape(6, 6)
