@@ -2,8 +2,8 @@
 linearisation against finite differences of them, a warm start's certificate, and on each
 HubRobo leg's first swing from the stance (flat, on the rough asteroid) and the dual-arm
 step the same optimum as IPOPT wherever it converges, IPOPT's own answer wherever it does
-not. (Not every swing of a planned crawl holds: on its flat lf swings the SQP converges to
-another local optimum, 1 % above IPOPT's; ramp_planner/README.md, "Bench".)"""
+not; every swing of a first crawl cycle, flat and rough, solved cold by the SQP path
+ends at IPOPT's optimum (on the flat lf swing the SQP hands over)."""
 import warnings
 
 import numpy as np
@@ -123,7 +123,9 @@ def _gait_swings(robot, terrain=None):
 
 
 @pytest.mark.parametrize("ground", ["flat", "rough"])
-def test_the_sqp_reaches_ipopts_optimum_or_hands_over_to_ipopt(hubrobo, ground):
+def test_the_sqp_solves_each_first_swing_to_ipopts_optimum(hubrobo, ground):
+    """Each leg's first swing from the stance: the SQP converges on every one, to IPOPT's
+    optimum (cost within 1e-4); a hand-over would be IPOPT's very answer, saying why."""
     terrain = None if ground == "flat" else load_terrain(ROUGH)
     converged = 0
     for q, limb, start, goal, gait in _gait_swings(hubrobo, terrain):
@@ -142,7 +144,38 @@ def test_the_sqp_reaches_ipopts_optimum_or_hands_over_to_ipopt(hubrobo, ground):
         else:  # handed over: IPOPT's very answer, and the status says why
             assert sqp.solver == "ipopt" and "(SQP: " in sqp.status
             assert sqp.cost == ipopt.cost
-    assert converged >= 1  # the SQP path itself ran to the end somewhere
+    # the SQP itself solved every one (with its damping: lrst_sqp.DAMPING_MIN)
+    assert converged == len(hubrobo.limb_names)
+
+
+@pytest.mark.parametrize("ground", ["flat", "rough"])
+def test_a_first_crawl_cycle_solved_cold_by_the_sqp_path_is_ipopts(hubrobo, ground,
+                                                                   monkeypatch):
+    """Every swing of a first crawl cycle (no warm start yet), solved again cold by the SQP
+    path, ends at the optimum IPOPT finds for it (cost within 1e-4): the SQP's own, or
+    IPOPT's where it hands over; not another local optimum (without its damping the SQP
+    converged 1 % above IPOPT's on the flat lf swing)."""
+    from ramp_planner import plan
+    terrain = None if ground == "flat" else load_terrain(ROUGH)
+    calls = []
+    original = plan.lrst_swing
+
+    def recorded(*args, **kwargs):
+        calls.append((args, kwargs, original(*args, **kwargs)))
+        return calls[-1][2]
+
+    monkeypatch.setattr(plan, "lrst_swing", recorded)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no baseline fallback
+        plan.plan_crawl(hubrobo, CrawlGait(), "ramp", 0.5, cycles=1, terrain=terrain)
+    assert len(calls) == len(hubrobo.limb_names)
+    solved = 0
+    for args, kwargs, ipopt in calls:
+        assert kwargs["warm"] is None and ipopt.solver == "ipopt"
+        fast = original(*args, **{**kwargs, "solver": lrst.LrstSolver.SQP})
+        solved += fast.solver == "sqp"
+        assert fast.cost == pytest.approx(ipopt.cost, rel=1e-4), (args[2], fast.status)
+    assert solved >= len(calls) - 1
 
 
 def test_the_dual_arm_step_gets_ipopts_optimum_either_way(dual_arm):

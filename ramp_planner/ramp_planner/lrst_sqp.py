@@ -26,7 +26,7 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
   multipliers) plus the exact one of z(s*), made positive definite: near the optimum a
   handful of active rows pins (a3, a4), and the tail converges about quadratically (Powell's
   damped BFGS and Dennis-Gay-Welsch's structured update converged on fewer of the gait's
-  swings);
+  swings); damped (Levenberg-Marquardt) on a3, a4 where the line search cuts steps short;
 - one small dense QP per iteration (qpOASES through CasADi's conic interface, hot-started
   from the previous QP, built anew where that fails), and a nonmonotone l1-merit line
   search, so that the Maratos effect does not stall the tail;
@@ -76,6 +76,14 @@ NEIGHBOURS = 2  # samples either side of a peak (peaks move as a3, a4 do)
 LIMIT_BAND = 0.1  # rad
 REACH_BAND = 0.02  # elbow cosine
 FLOOR_BAND = 0.005  # m
+# Levenberg-Marquardt damping of (a3, a4)'s Hessian, as a fraction of its largest
+# eigenvalue: raised (to DAMPING_MIN, then DAMPING_GROW times) after a line search that cut
+# the step below SHORT_STEP, lowered as much after a full step (0 below DAMPING_MIN). Where
+# full steps are refused the Gauss-Newton model is wrong over the step (a momentum row's
+# curvature it does not hold), and the SQP crept or converged to another local optimum:
+# with it, all 8 of the gait's first swings from the stance (flat and rough) and 7 of the 8
+# swings of a first crawl cycle reach IPOPT's optimum, against 7 and 5 (one 1 % above) without.
+DAMPING_MIN, DAMPING_GROW, SHORT_STEP = 1e-3, 10.0, 0.25
 LIMIT_MARGIN = 1e-6  # rad, LrstProblem's: the same bounds
 REACH_MARGIN = 1e-4
 # A warm start's active rows: those this close to their bound (the momentum rows relative to
@@ -363,7 +371,7 @@ class SqpProblem:
                                      (lam_ang, Kind.ANG, x[8], gf[8])):
                 if t > 0:
                     lam[int(np.argmax(g[kind]))] = wk / (2 * t)
-        mu, merits = 0.0, []
+        mu, merits, damping = 0.0, [], 0.0
 
         def converged(it, k, lams, hess, status="converged") -> SqpSolve:
             if trace is not None:
@@ -395,7 +403,7 @@ class SqpProblem:
             ws()
             cols, rk = np.nonzero(working > 0.5)  # every working row's sample and kind
             step_qp = self._qp_step(x, np.flatnonzero(held > 0.5), cols, rk, lam_lin,
-                                    lam_ang, lam_z, gf, lbx, ubx)
+                                    lam_ang, lam_z, gf, lbx, ubx, damping=damping)
             if isinstance(step_qp, str):
                 return SqpSolve(x, False, step_qp, it + 1, time.perf_counter() - tic)
             d, lam_a, k, hess = step_qp
@@ -420,6 +428,10 @@ class SqpProblem:
             if not ok:
                 return SqpSolve(x, False, "not finite", it + 1, time.perf_counter() - tic)
             moved = float(np.abs(step * d[:7]).max())
+            if step < SHORT_STEP:
+                damping = max(DAMPING_MIN, DAMPING_GROW * damping)
+            elif step == 1.0:
+                damping = damping / DAMPING_GROW if damping >= DAMPING_GROW * DAMPING_MIN else 0.0
             x, worst_x = trial, worst()
             if trace is not None:
                 trace.append((float(gf @ x), worst_x, step, moved, k))
@@ -439,12 +451,13 @@ class SqpProblem:
         return cols + 1, rk
 
     def _qp_step(self, x, samples, cols, rk, lam_lin, lam_ang, lam_z, gf, lbx, ubx,
-                 hess: np.ndarray | None = None, memory: str = "working set"):
+                 hess: np.ndarray | None = None, memory: str = "working set",
+                 damping: float = 0.0):
         """The QP's step from x (the last evaluated point) over the rows of kinds ``rk`` at
         ``cols`` (of ``samples``, sorted) and the 4 height rows: (d, the rows' multipliers
         then the height rows', the number of samples, the Hessian), or why there is none.
-        The Hessian: ``hess``, else _hessian's at the multipliers. ``memory``: whose qpOASES
-        memory (hot start) the QP is solved in."""
+        The Hessian: ``hess``, else _hessian's at the multipliers and ``damping``.
+        ``memory``: whose qpOASES memory (hot start) the QP is solved in."""
         ev, n1 = self.evaluate, self.n + 1
         g_samples, heights = ev.res[0].reshape(n1, 12), ev.res[1]
         height_grad, dz, dz_ds = ev.res[2].reshape(11, 4).T, ev.res[3], ev.res[4]
@@ -460,7 +473,8 @@ class SqpProblem:
         grad, = slot()
         if hess is None:
             hess = self._hessian(self._gauss_newton(x, samples, lam_lin, lam_ang),
-                                 lam_lin[samples].sum(), lam_ang[samples].sum(), lam_z, dz_ds)
+                                 lam_lin[samples].sum(), lam_ang[samples].sum(), lam_z, dz_ds,
+                                 damping)
         # the QP's arguments (h, g, a, lba, uba, lbx, ubx), written in its memory
         qp = self.qp(rows_n, memory=memory)
         h_qp, g_qp, a_qp, _, uba, lbd, ubd = qp.args[:7]
@@ -512,9 +526,11 @@ class SqpProblem:
         return total
 
     @staticmethod
-    def _hessian(hess_gn, lam_lin: float, lam_ang: float, lam_z: float, dz_ds) -> np.ndarray:
+    def _hessian(hess_gn, lam_lin: float, lam_ang: float, lam_z: float, dz_ds,
+                 damping: float = 0.0) -> np.ndarray:
         """Gauss-Newton's for the momentum rows (_gauss_newton's sum, and the epigraph
-        variables' by their groups' multiplier sums), exact for z(s*)'s; made positive definite."""
+        variables' by their groups' multiplier sums), exact for z(s*)'s; made positive
+        definite; ``damping`` times its largest eigenvalue (at least 1) added on a3, a4."""
         # (a3, a4, s*)'s block; the other four variables' curvatures are its own eigenvalues
         b = np.zeros((7, 7))
         b[:6, :6] = hess_gn.reshape(6, 6)
@@ -528,5 +544,7 @@ class SqpProblem:
         floor = 1e-8 * max(1.0, -float(ev[0]), float(ev[-1]), s_lin, s_ang)
         h = np.zeros((11, 11))
         h[:7, :7] = (vec * np.maximum(ev, floor)) @ vec.T
+        if damping:
+            h[range(6), range(6)] += damping * max(1.0, float(ev[-1]))
         h[7, 7], h[8, 8], h[9, 9], h[10, 10] = max(s_lin, floor), max(s_ang, floor), floor, floor
         return h
