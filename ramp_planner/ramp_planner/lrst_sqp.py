@@ -90,6 +90,7 @@ REACH_MARGIN = 1e-4
 # s^2; the others in their units). At an SQP optimum they are within 1e-14, the next ones
 # 1e-6 below (the gait's swings); a row left out only makes the certificate fail.
 ACTIVE_TOL = 1e-9
+_ACTIVE_TOL_ROWS = np.full(12, -ACTIVE_TOL)  # per Kind; the momentum rows' scaled by s^2
 
 
 # the bounds of x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean)
@@ -392,7 +393,7 @@ class SqpProblem:
                 certify = False
                 cols, rk = self._active_rows(g_samples, x)
                 if cols.size:
-                    samples = cols[np.r_[True, cols[1:] != cols[:-1]]]  # cols are sorted
+                    samples = np.unique(cols)
                     step_qp = self._qp_step(x, samples, cols, rk, lam_lin, lam_ang, lam_z,
                                             gf, lbx, ubx, multipliers.hessian, "certificate")
                     if not isinstance(step_qp, str) and _still(step_qp[0]):
@@ -444,9 +445,9 @@ class SqpProblem:
     def _active_rows(self, g_samples, x) -> tuple[np.ndarray, np.ndarray]:
         """The rows within ACTIVE_TOL of their bound (the momentum rows' relative to s^2),
         the ends' aside (fixed points): their samples and kinds."""
-        tol = np.full(12, -ACTIVE_TOL)
-        tol[_LIN] *= x[7] ** 2
-        tol[_ANG] *= x[8] ** 2
+        s_lin, s_ang = float(x[7]), float(x[8])
+        tol = _ACTIVE_TOL_ROWS.copy()
+        tol[_LIN], tol[_ANG] = -ACTIVE_TOL * s_lin * s_lin, -ACTIVE_TOL * s_ang * s_ang
         cols, rk = np.nonzero(g_samples[1:-1] >= tol)
         return cols + 1, rk
 
