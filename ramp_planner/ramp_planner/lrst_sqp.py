@@ -403,8 +403,12 @@ class SqpProblem:
             ws.args[0][:], ws.args[1][:] = ev.res[0], x
             ws()
             cols, rk = np.nonzero(working > 0.5)  # every working row's sample and kind
+            # a cold solve's first QP hot-starts from another solve's last one: where
+            # qpOASES fails on that (and _qp_step retries afresh), it prints its errors
+            # whatever printLevel says
             step_qp = self._qp_step(x, np.flatnonzero(held > 0.5), cols, rk, lam_lin,
-                                    lam_ang, lam_z, gf, lbx, ubx, damping=damping)
+                                    lam_ang, lam_z, gf, lbx, ubx, damping=damping,
+                                    quiet=it == 0 and not warm)
             if isinstance(step_qp, str):
                 return SqpSolve(x, False, step_qp, it + 1, time.perf_counter() - tic)
             d, lam_a, k, hess = step_qp
@@ -453,12 +457,13 @@ class SqpProblem:
 
     def _qp_step(self, x, samples, cols, rk, lam_lin, lam_ang, lam_z, gf, lbx, ubx,
                  hess: np.ndarray | None = None, memory: str = "working set",
-                 damping: float = 0.0):
+                 damping: float = 0.0, quiet: bool = False):
         """The QP's step from x (the last evaluated point) over the rows of kinds ``rk`` at
         ``cols`` (of ``samples``, sorted) and the 4 height rows: (d, the rows' multipliers
         then the height rows', the number of samples, the Hessian), or why there is none.
         The Hessian: ``hess``, else _hessian's at the multipliers and ``damping``.
-        ``memory``: whose qpOASES memory (hot start) the QP is solved in."""
+        ``memory``: whose qpOASES memory (hot start) the QP is solved in; ``quiet``: its
+        prints silenced."""
         ev, n1 = self.evaluate, self.n + 1
         g_samples, heights = ev.res[0].reshape(n1, 12), ev.res[1]
         height_grad, dz, dz_ds = ev.res[2].reshape(11, 4).T, ev.res[3], ev.res[4]
@@ -490,7 +495,11 @@ class SqpProblem:
         uba[m + 4:] = np.inf
         np.subtract(lbx, x, out=lbd)
         np.subtract(ubx, x, out=ubd)
-        res = qp()
+        if quiet:
+            with stdout_silenced():
+                res = qp()
+        else:
+            res = qp()
         if qp.failed:
             retry = self.qp(rows_n, fresh=True, memory=memory)
             for dest, value in zip(retry.args, qp.args):

@@ -120,13 +120,12 @@ def bobyqa(f, args, x0: np.ndarray, initial_step: float | None = None) -> Bobyqa
     """NLopt's BOBYQA from x0 with the lab's settings (xtol_rel 1e-4, maxeval 1000, bounds
     x0 +- 0.2); ``initial_step``: its initial trust radius (NLopt's default: from the
     bounds)."""
-    # Compiled time per evaluation (no Python in the loop): one mapped call over 200 points.
+    # Compiled time per evaluation (no Python in the loop): a mapped call over 200 points,
+    # the least of 5 (the machine's noise only ever adds: BOBYQA's best time)
     pts = x0[:, None] + 0.005 * np.random.default_rng(0).normal(size=(6, 200))
     fmap = f.map(200)
     fmap(pts, *args)
-    tic = time.perf_counter()
-    fmap(pts, *args)
-    t_eval = (time.perf_counter() - tic) / 200
+    t_eval = min(_timed(lambda: fmap(pts, *args)) for _ in range(5)) / 200
     calls = [0]
 
     def objective(x, grad):
@@ -219,6 +218,9 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
 # BOBYQA's initial trust radius from a warm start: a millimetre, the order by which a
 # periodic gait's swing optimum moves from one cycle to the next (printed: the SQP's move)
 WARM_RADIUS_M = 1e-3
+# A warm solve takes a fraction of a millisecond, where the shared machine's noise is of
+# the same order: the median of this many (tens of milliseconds in all)
+WARM_REPEATS = 21
 
 
 def warm_vs_bobyqa(hub, gait, weights) -> tuple[float, float]:
@@ -250,7 +252,7 @@ def _warm_swing(call, weights, cycle: int) -> float:
     robot, q, limb, goal, height, period = args[:6]
     start, warm = kwargs["start"], kwargs["warm"]
     times, res = [], None
-    for _ in range(3):
+    for _ in range(WARM_REPEATS):
         res = lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start,
                               warm=warm)
         times.append(res.solve_time_s)
