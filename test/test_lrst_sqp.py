@@ -1,9 +1,9 @@
 """lrst_sqp, LRST's opt-in SQP: its compiled rows against LrstProblem's own graph, its
-linearisation against finite differences of them, a warm start's certificate, and on each
-HubRobo leg's first swing from the stance (flat, on the rough asteroid) and the dual-arm
-step the same optimum as IPOPT wherever it converges, IPOPT's own answer wherever it does
-not; every swing of a first crawl cycle, flat and rough, solved cold by the SQP path
-ends at IPOPT's optimum (on the flat lf swing the SQP hands over)."""
+linearisation against finite differences of them, a warm start's certificate; each
+HubRobo leg's first swing from the stance (flat, on the rough asteroid) solved by the SQP
+to IPOPT's optimum; every swing of a first crawl cycle, flat and rough, solved cold by the
+SQP path at IPOPT's optimum (on the flat lf swing the SQP hands over); the dual-arm step
+at IPOPT's optimum either way."""
 import warnings
 
 import numpy as np
@@ -125,9 +125,8 @@ def _gait_swings(robot, terrain=None):
 @pytest.mark.parametrize("ground", ["flat", "rough"])
 def test_the_sqp_solves_each_first_swing_to_ipopts_optimum(hubrobo, ground):
     """Each leg's first swing from the stance: the SQP converges on every one, to IPOPT's
-    optimum (cost within 1e-4); a hand-over would be IPOPT's very answer, saying why."""
+    optimum (cost within 1e-4)."""
     terrain = None if ground == "flat" else load_terrain(ROUGH)
-    converged = 0
     for q, limb, start, goal, gait in _gait_swings(hubrobo, terrain):
         results = {}
         for solver in lrst.LrstSolver:
@@ -138,14 +137,9 @@ def test_the_sqp_solves_each_first_swing_to_ipopts_optimum(hubrobo, ground):
                     terrain=terrain, clearance=0.5 * gait.lift, solver=solver)
         ipopt, sqp = results[lrst.LrstSolver.IPOPT], results[lrst.LrstSolver.SQP]
         assert ipopt.solver == "ipopt" and ipopt.success
-        if sqp.solver == "sqp":
-            converged += 1
-            assert sqp.cost == pytest.approx(ipopt.cost, rel=1e-4), limb
-        else:  # handed over: IPOPT's very answer, and the status says why
-            assert sqp.solver == "ipopt" and "(SQP: " in sqp.status
-            assert sqp.cost == ipopt.cost
-    # the SQP itself solved every one (with its damping: lrst_sqp.DAMPING_MIN)
-    assert converged == len(hubrobo.limb_names)
+        # the SQP itself solved it (with its damping: lrst_sqp.DAMPING_MIN)
+        assert sqp.solver == "sqp", (limb, sqp.status)
+        assert sqp.cost == pytest.approx(ipopt.cost, rel=1e-4), limb
 
 
 @pytest.mark.parametrize("ground", ["flat", "rough"])
@@ -169,13 +163,15 @@ def test_a_first_crawl_cycle_solved_cold_by_the_sqp_path_is_ipopts(hubrobo, grou
         warnings.simplefilter("error")  # no baseline fallback
         plan.plan_crawl(hubrobo, CrawlGait(), "ramp", 0.5, cycles=1, terrain=terrain)
     assert len(calls) == len(hubrobo.limb_names)
-    solved = 0
+    handed_over = set()
     for args, kwargs, ipopt in calls:
         assert kwargs["warm"] is None and ipopt.solver == "ipopt"
         fast = original(*args, **{**kwargs, "solver": lrst.LrstSolver.SQP})
-        solved += fast.solver == "sqp"
+        if fast.solver != "sqp":  # IPOPT's answer, saying why
+            handed_over.add(args[2])
+            assert fast.solver == "ipopt" and "(SQP: " in fast.status
         assert fast.cost == pytest.approx(ipopt.cost, rel=1e-4), (args[2], fast.status)
-    assert solved >= len(calls) - 1
+    assert handed_over == ({"lf"} if ground == "flat" else set())
 
 
 def test_the_dual_arm_step_gets_ipopts_optimum_either_way(dual_arm):

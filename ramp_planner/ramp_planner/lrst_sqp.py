@@ -1,8 +1,9 @@
 """LRST's SQP solver (opt-in, lrst.LrstSolver.SQP): SQP over the near-active samples of
 LRST's problem (lrst.py), with IPOPT (lrst.LrstProblem) as the verification path and the
-fallback. Work in progress towards onboard speed: it reaches IPOPT's optimum where it
-converges, but not yet on every swing within MAX_ITER; from a warm start it is several
-times faster than BOBYQA, from a cold one not yet (make bench prints both, swing by swing).
+fallback. Work in progress towards onboard speed: on HubRobo's swings it reaches IPOPT's
+optimum where it converges (on the hexapod's flat lf it converges to another local
+optimum), not yet on every swing within MAX_ITER; from a warm start it is about ten times
+faster than BOBYQA, from a cold one not yet (make bench prints both, swing by swing).
 
 The problem is LrstProblem's full one, row for row (the epigraph of the paper's Eq. (3)-(4):
 s_lin^2 >= |dL_lin/dt_k|^2, s_ang^2 >= |dL_ang/dt_k|^2, z(s*) >= z_k, e >= +-(h - z(s*)),
@@ -11,7 +12,8 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
 
 - an iteration's work on the samples is compiled C, run on numpy memory in place
   (casadi.Function.buffer: a call's argument conversions cost several times the compiled
-  work of all 101 samples), in four functions (SqpProblem):
+  work of all 101 samples), in four kinds of function (SqpProblem; the slots at two
+  sizes):
   - ``evaluate``: every sample's 12 rows (Kind), the height rows and their gradients, the
     l1 violation, the worst row: at each point the line search tries;
   - ``working_set``: each row group's local maxima near its bound and NEIGHBOURS samples
@@ -31,10 +33,12 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
   from the previous QP, built anew where that fails), and a nonmonotone l1-merit line
   search, so that the Maratos effect does not stall the tail;
 - a warm start (lrst.LrstWarmStart) carries the multipliers and the last Hessian of the SQP
-  solve it came from: the first Hessian is then the converged one, and a repeated swing is
-  certified in one small QP over its active rows alone (SqpProblem.solve);
-- converged: the QP's step from a point inside every row is below STEP_TOL (x is a KKT
-  point; the step is not taken), or the line search's is, at such a point.
+  solve it came from: a repeated swing is certified in one small QP over its active rows
+  alone, with that Hessian; else the first working-set Hessian is built from those
+  multipliers at the new point;
+- converged: the certificate's step is below STEP_TOL; or the working-set QP's step from a
+  point inside every row is, undamped (x is a KKT point; the step is not taken); or the
+  line search's is, at such a point.
 
 A solve that does not converge, or ends with a row violated at any sample, says so (its
 ``status``): lrst.LrstProblem.solve then solves with IPOPT.
@@ -42,6 +46,7 @@ A solve that does not converge, or ends with a row violated at any sample, says 
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass
 from enum import IntEnum
 from math import comb
@@ -78,19 +83,21 @@ REACH_BAND = 0.02  # elbow cosine
 FLOOR_BAND = 0.005  # m
 # Levenberg-Marquardt damping of (a3, a4)'s Hessian, as a fraction of its largest
 # eigenvalue: raised (to DAMPING_MIN, then DAMPING_GROW times) after a line search that cut
-# the step below SHORT_STEP, lowered as much after a full step (0 below DAMPING_MIN). Where
+# the step below SHORT_STEP (at most DAMPING_MAX), lowered as much after a full step (0
+# below DAMPING_MIN); a damped step's smallness proves nothing, so only an undamped one
+# converges. Where
 # full steps are refused the Gauss-Newton model is wrong over the step (a momentum row's
 # curvature it does not hold), and the SQP crept or converged to another local optimum:
 # with it, all 8 of the gait's first swings from the stance (flat and rough) and 7 of the 8
 # swings of a first crawl cycle reach IPOPT's optimum, against 7 and 5 (one 1 % above) without.
-DAMPING_MIN, DAMPING_GROW, SHORT_STEP = 1e-3, 10.0, 0.25
+DAMPING_MIN, DAMPING_GROW, DAMPING_MAX, SHORT_STEP = 1e-3, 10.0, 1e2, 0.25
 LIMIT_MARGIN = 1e-6  # rad, LrstProblem's: the same bounds
 REACH_MARGIN = 1e-4
 # A warm start's active rows: those this close to their bound (the momentum rows relative to
 # s^2; the others in their units). At an SQP optimum they are within 1e-14, the next ones
 # 1e-6 below (the gait's swings); a row left out only makes the certificate fail.
 ACTIVE_TOL = 1e-9
-_ACTIVE_TOL_ROWS = np.full(12, -ACTIVE_TOL)  # per Kind; the momentum rows' scaled by s^2
+_ACTIVE_TOL_ROWS = np.full(12, -ACTIVE_TOL)  # by Kind (_active_rows scales the momentum rows)
 
 
 # the bounds of x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean)
@@ -277,8 +284,9 @@ class SqpProblem:
                               axis=2)  # (N+1) x 8 x 3
         # each sample's 8 x 3 block column-major, as a slot's argument takes it
         self.basis_slots = self.basis.transpose(0, 2, 1).reshape(n1, 24).copy()
-        rows, slot, gauss_newton = sample_functions(sym, self.normal, chain.lower + LIMIT_MARGIN,
-                                      chain.upper - LIMIT_MARGIN, self.lin, self.ang)
+        rows, slot, gauss_newton = sample_functions(
+            sym, self.normal, chain.lower + LIMIT_MARGIN, chain.upper - LIMIT_MARGIN,
+            self.lin, self.ang)
         heights = height_function(self.normal, self.basis[:, :, 0].mean(0))
         # every sample's rows, the height rows and the merit's terms in one compiled call
         xs, par, floor, h = (ca.MX.sym("x", 11), ca.MX.sym("par", 22),
@@ -309,7 +317,8 @@ class SqpProblem:
         """The QP of ``rows`` rows in ``memory`` (the working set's, the certificate's).
         qpOASES hot-starts every call from its memory's last QP, which is fast within a
         solve; from a very different one (another solve's) it can fail (return code 1):
-        then ``fresh`` builds a new one, which starts cold."""
+        then ``fresh`` builds a new one, which starts cold. (A new memory of the same QP,
+        casadi.Function.buffer, may be one CasADi released, with its qpOASES state.)"""
         key = (memory, rows)
         if fresh or key not in self._qp:
             with stdout_silenced():  # qpOASES' banner, printed from C++ at its set-up
@@ -373,9 +382,10 @@ class SqpProblem:
                 if t > 0:
                     lam[int(np.argmax(g[kind]))] = wk / (2 * t)
         mu, merits, damping = 0.0, [], 0.0
+        used: set = set()  # the QP memories this solve has used
 
-        def converged(it, k, lams, hess, status="converged") -> SqpSolve:
-            if trace is not None:
+        def converged(it, k, lams, hess, status="converged", traced=True) -> SqpSolve:
+            if trace is not None and traced:  # (else traced already, with its step)
                 trace.append((float(gf @ x), worst_x, 0.0, 0.0, k))
             return SqpSolve(x, True, status, it + 1, time.perf_counter() - tic,
                             Multipliers(*lams, hess))
@@ -403,18 +413,15 @@ class SqpProblem:
             ws.args[0][:], ws.args[1][:] = ev.res[0], x
             ws()
             cols, rk = np.nonzero(working > 0.5)  # every working row's sample and kind
-            # a cold solve's first QP hot-starts from another solve's last one: where
-            # qpOASES fails on that (and _qp_step retries afresh), it prints its errors
-            # whatever printLevel says
             step_qp = self._qp_step(x, np.flatnonzero(held > 0.5), cols, rk, lam_lin,
                                     lam_ang, lam_z, gf, lbx, ubx, damping=damping,
-                                    quiet=it == 0 and not warm)
+                                    used=used)
             if isinstance(step_qp, str):
                 return SqpSolve(x, False, step_qp, it + 1, time.perf_counter() - tic)
             d, lam_a, k, hess = step_qp
             lam_lin, lam_ang, lam_z = self._multipliers(lam_a, cols, rk)
             mu = max(mu, 1.1 * max(float(np.abs(lam_a[:rk.size + 4]).max()), 1e-3))
-            if _still(d) and worst_x <= FEAS_TOL:
+            if _still(d) and worst_x <= FEAS_TOL and not damping:
                 # the QP's step from a point inside every row: x is a KKT point already
                 return converged(it, k, (lam_lin, lam_ang, lam_z), hess)
             linear = float(gf @ x)
@@ -433,16 +440,16 @@ class SqpProblem:
             if not ok:
                 return SqpSolve(x, False, "not finite", it + 1, time.perf_counter() - tic)
             moved = float(np.abs(step * d[:7]).max())
+            undamped = not damping
             if step < SHORT_STEP:
-                damping = max(DAMPING_MIN, DAMPING_GROW * damping)
+                damping = min(DAMPING_MAX, max(DAMPING_MIN, DAMPING_GROW * damping))
             elif step == 1.0:
                 damping = damping / DAMPING_GROW if damping >= DAMPING_GROW * DAMPING_MIN else 0.0
             x, worst_x = trial, worst()
             if trace is not None:
                 trace.append((float(gf @ x), worst_x, step, moved, k))
-            if _still(step * d) and worst_x <= FEAS_TOL:
-                return SqpSolve(x, True, "converged", it + 1, time.perf_counter() - tic,
-                                Multipliers(lam_lin, lam_ang, lam_z, hess))
+            if _still(step * d) and worst_x <= FEAS_TOL and undamped:
+                return converged(it, k, (lam_lin, lam_ang, lam_z), hess, traced=False)
         return SqpSolve(x, False, f"no convergence in {MAX_ITER} iterations", MAX_ITER,
                         time.perf_counter() - tic)
 
@@ -457,13 +464,15 @@ class SqpProblem:
 
     def _qp_step(self, x, samples, cols, rk, lam_lin, lam_ang, lam_z, gf, lbx, ubx,
                  hess: np.ndarray | None = None, memory: str = "working set",
-                 damping: float = 0.0, quiet: bool = False):
+                 damping: float = 0.0, used: set | None = None):
         """The QP's step from x (the last evaluated point) over the rows of kinds ``rk`` at
         ``cols`` (of ``samples``, sorted) and the 4 height rows: (d, the rows' multipliers
         then the height rows', the number of samples, the Hessian), or why there is none.
         The Hessian: ``hess``, else _hessian's at the multipliers and ``damping``.
-        ``memory``: whose qpOASES memory (hot start) the QP is solved in; ``quiet``: its
-        prints silenced."""
+        ``memory``: whose qpOASES memory the QP is solved in. The working set's first QP of
+        a solve (``used``: the memories the solve has used) hot-starts from another solve's
+        QP: where qpOASES fails on that it prints its errors whatever printLevel says, so
+        that call is silenced (the certificate's, from a like QP, is not: 20 us)."""
         ev, n1 = self.evaluate, self.n + 1
         g_samples, heights = ev.res[0].reshape(n1, 12), ev.res[1]
         height_grad, dz, dz_ds = ev.res[2].reshape(11, 4).T, ev.res[3], ev.res[4]
@@ -482,6 +491,9 @@ class SqpProblem:
                                  lam_lin[samples].sum(), lam_ang[samples].sum(), lam_z, dz_ds,
                                  damping)
         # the QP's arguments (h, g, a, lba, uba, lbx, ubx), written in its memory
+        first = used is not None and (memory, rows_n) not in used
+        if first:
+            used.add((memory, rows_n))
         qp = self.qp(rows_n, memory=memory)
         h_qp, g_qp, a_qp, _, uba, lbd, ubd = qp.args[:7]
         h_qp.reshape(11, 11)[:] = hess.T  # column-major
@@ -495,10 +507,7 @@ class SqpProblem:
         uba[m + 4:] = np.inf
         np.subtract(lbx, x, out=lbd)
         np.subtract(ubx, x, out=ubd)
-        if quiet:
-            with stdout_silenced():
-                res = qp()
-        else:
+        with stdout_silenced() if first else nullcontext():
             res = qp()
         if qp.failed:
             retry = self.qp(rows_n, fresh=True, memory=memory)

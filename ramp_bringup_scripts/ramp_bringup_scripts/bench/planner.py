@@ -218,58 +218,68 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
 # BOBYQA's initial trust radius from a warm start: a millimetre, the order by which a
 # periodic gait's swing optimum moves from one cycle to the next (printed: the SQP's move)
 WARM_RADIUS_M = 1e-3
-# A warm solve takes a fraction of a millisecond, where the shared machine's noise is of
-# the same order: the median of this many (tens of milliseconds in all)
+# Crawls planned for the warm comparison; BOBYQA runs as many times from the same point
+# (its time: their median), and so does the SQP, as BOBYQA does: back to back (the median
+# of WARM_REPEATS). Printed beside: the SQP's time inside the planner's own calls (other
+# solves and a thousand ticks between them, caches as those leave them), one per crawl.
+WARM_RUNS = 5
 WARM_REPEATS = 21
 
 
-def warm_vs_bobyqa(hub, gait, weights) -> tuple[float, float]:
-    """The lh swing of the second crawl cycle (flat), started from the first cycle's
-    optimum (IPOPT's) re-expressed for it (lrst.LrstWarmStart), and of the third, started
-    from the second's (the SQP's, with its multipliers: the steady state of a gait), each by
-    the SQP and by BOBYQA from that same point; BOBYQA's speed over the SQP's, of both."""
-    calls = []
+def warm_vs_bobyqa(hub, gait, weights) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The lh swing of the second crawl cycle, started from the first cycle's optimum
+    (IPOPT's) re-expressed for it (lrst.LrstWarmStart), and of the third, started from the
+    second's (the SQP's, with its multipliers: the steady state of a gait), each by the SQP
+    and by BOBYQA from that same point: of both, (BOBYQA's time over the SQP's, the same
+    with the SQP's time inside the planner's calls)."""
+    runs = []
     original = plan.lrst_swing
+    for _ in range(WARM_RUNS):
+        calls = []
 
-    def recorded(*args, **kwargs):
-        result = original(*args, **kwargs)
-        calls.append((args, kwargs, result))
-        return result
+        def recorded(*args, **kwargs):
+            result = original(*args, **kwargs)
+            calls.append((args, kwargs, result))
+            return result
 
-    plan.lrst_swing = recorded
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, cycles=3)
-    finally:
-        plan.lrst_swing = original
-    lh = [c for c in calls if c[0][2] == "lh"]
-    return tuple(_warm_swing(lh[cycle - 1], weights, cycle) for cycle in (2, 3))
+        plan.lrst_swing = recorded
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, cycles=3)
+        finally:
+            plan.lrst_swing = original
+        runs.append([c for c in calls if c[0][2] == "lh"])
+    return tuple(_warm_swing([run[cycle - 1] for run in runs], weights, cycle)
+                 for cycle in (2, 3))
 
 
-def _warm_swing(call, weights, cycle: int) -> float:
-    args, kwargs, _ = call
+def _warm_swing(calls, weights, cycle: int) -> tuple[float, float]:
+    args, kwargs, res = calls[0]
     robot, q, limb, goal, height, period = args[:6]
     start, warm = kwargs["start"], kwargs["warm"]
-    times, res = [], None
-    for _ in range(WARM_REPEATS):
-        res = lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start,
-                              warm=warm)
-        times.append(res.solve_time_s)
-    t_sqp = statistics.median(times)
+    t_planner = statistics.median(result.solve_time_s for _, _, result in calls)
+    t_sqp = statistics.median(
+        lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start,
+                        warm=warm).solve_time_s for _ in range(WARM_REPEATS))
     x_warm = warm.x0(start, goal, robot.surface_normal)
     f, fargs = lab_cost(robot, q, limb, start, goal, height, period, weights)
-    run = bobyqa(f, fargs, x_warm[:6], WARM_RADIUS_M)
+    bobyqa_runs = [bobyqa(f, fargs, x_warm[:6], WARM_RADIUS_M) for _ in range(len(calls))]
+    run = bobyqa_runs[0]
+    t_bob = statistics.median(r.seconds for r in bobyqa_runs)
     bob = lrst.score_swing(robot, q, limb, lrst.BezierSwing(
         bezier.lrst_control_points(start, goal, run.x[:3], run.x[3:]), period), height, weights)
     moved = np.abs(np.r_[res.swing.points[3], res.swing.points[4]] - x_warm[:6]).max()
     origin = "the first's optimum (IPOPT)" if cycle == 2 else "the second's (SQP)"
     print(f"  warm start (cycle {cycle}'s lh from {origin}): SQP "
-          f"{t_sqp * 1e3:.2f} ms, {res.iterations} iteration(s), cost {res.cost:.6f}, moved "
+          f"{t_sqp * 1e3:.2f} ms (median of {WARM_REPEATS}; inside the planner's calls "
+          f"{t_planner * 1e3:.2f} ms, median of {len(calls)}), "
+          f"{res.iterations} iteration(s), cost {res.cost:.6f}, moved "
           f"{moved * 1e3:.3f} mm ({res.solver}: {res.status}); BOBYQA from the same point, "
           f"initial radius {WARM_RADIUS_M * 1e3:g} mm: {run.evaluations} evaluations, "
-          f"{run.seconds * 1e3:.2f} ms, cost {bob['cost']:.6f}: {run.seconds / t_sqp:.2f}x")
-    return run.seconds / t_sqp
+          f"{t_bob * 1e3:.2f} ms, cost {bob['cost']:.6f}: {t_bob / t_sqp:.2f}x "
+          f"({t_bob / t_planner:.2f}x inside the planner)")
+    return t_bob / t_sqp, t_bob / t_planner
 
 
 def _median_solve(robot, q, limb, goal, height, period, start, solver, terrain=None,
@@ -343,7 +353,8 @@ def run() -> dict:
     speedup, ratio, bound, t_bob = bobyqa_vs_lrst(hub, q, "lh", start, goal, gait.step_height,
                                                   gait.curve_period, lrst.LrstWeights())
     t_sqp, sqp_converged = sqp_vs_ipopt(hub, gait)
-    warm_first, warm_speedup = warm_vs_bobyqa(hub, gait, lrst.LrstWeights())
+    (warm_first, _), (warm_speedup, warm_in_planner) = warm_vs_bobyqa(hub, gait,
+                                                                      lrst.LrstWeights())
     tick = md_tick_us(hub)
     print(f"MD tick (HubRobo, 1 swing + 3 support legs): {tick:.1f} us")
     with warnings.catch_warnings():
@@ -389,6 +400,7 @@ def run() -> dict:
             "lrst_speedup_bound_ipopt": bound,
             "lrst_sqp_speedup_vs_bobyqa": t_bob / t_sqp, "lrst_sqp_converged": sqp_converged,
             "lrst_warm_speedup_vs_bobyqa": warm_speedup,
+            "lrst_warm_speedup_vs_bobyqa_in_planner": warm_in_planner,
             "lrst_warm_speedup_vs_bobyqa_cycle2": warm_first,
             "lrst_solve_ms_median": statistics.median(solves) * 1e3, "md_tick_us": tick,
             "plan_cycle_ms": cycle * 1e3, "plan_cycle_ms_rough": rough_cycle * 1e3,
