@@ -81,15 +81,13 @@ NEIGHBOURS = 2  # samples either side of a peak (peaks move as a3, a4 do)
 LIMIT_BAND = 0.1  # rad
 REACH_BAND = 0.02  # elbow cosine
 FLOOR_BAND = 0.005  # m
-# Levenberg-Marquardt damping of (a3, a4)'s Hessian, as a fraction of its largest
-# eigenvalue: raised (to DAMPING_MIN, then DAMPING_GROW times) after a line search that cut
-# the step below SHORT_STEP (at most DAMPING_MAX), lowered as much after a full step (0
-# below DAMPING_MIN); a damped step's smallness proves nothing, so only an undamped one
-# converges. Where
-# full steps are refused the Gauss-Newton model is wrong over the step (a momentum row's
-# curvature it does not hold), and the SQP crept or converged to another local optimum:
-# with it, all 8 of the gait's first swings from the stance (flat and rough) and 7 of the 8
-# swings of a first crawl cycle reach IPOPT's optimum, against 7 and 5 (one 1 % above) without.
+# Levenberg-Marquardt damping of (a3, a4)'s Hessian, as a fraction of the largest
+# eigenvalue of (a3, a4, s*)'s block (at least 1): raised (to DAMPING_MIN, then DAMPING_GROW
+# times, at most DAMPING_MAX) after a line search that cut the step below SHORT_STEP,
+# lowered as much after a full step (0 below DAMPING_MIN). Where full steps are refused the
+# Gauss-Newton model is wrong over the step (a momentum row's curvature it does not hold);
+# undamped, the SQP crept there, or converged to another local optimum (ramp_planner's
+# README, "Bench"). A damped step's smallness proves nothing: only an undamped one converges.
 DAMPING_MIN, DAMPING_GROW, DAMPING_MAX, SHORT_STEP = 1e-3, 10.0, 1e2, 0.25
 LIMIT_MARGIN = 1e-6  # rad, LrstProblem's: the same bounds
 REACH_MARGIN = 1e-4
