@@ -122,6 +122,24 @@ def _gait_swings(robot, terrain=None):
         yield q, limb, start, start + gait.stride * np.array(gait.direction), gait
 
 
+def _planned_crawl(robot, cycles, terrain, monkeypatch):
+    """A crawl of ``cycles`` cycles planned with every LRST solve recorded: ((args, kwargs,
+    result) of each, the unrecorded lrst_swing, the plan); no baseline fallback allowed."""
+    from ramp_planner import plan
+    calls, original = [], plan.lrst_swing
+
+    def recorded(*args, **kwargs):
+        calls.append((args, kwargs, original(*args, **kwargs)))
+        return calls[-1][2]
+
+    monkeypatch.setattr(plan, "lrst_swing", recorded)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no baseline fallback
+        planned = plan.plan_crawl(robot, CrawlGait(), "ramp", 0.5, cycles=cycles,
+                                  terrain=terrain)
+    return calls, original, planned
+
+
 @pytest.mark.parametrize("ground", ["flat", "rough"])
 def test_the_sqp_solves_each_first_swing_to_ipopts_optimum(hubrobo, ground):
     """Each leg's first swing from the stance: the SQP converges on every one, to IPOPT's
@@ -149,19 +167,8 @@ def test_a_first_crawl_cycle_solved_cold_by_the_sqp_path_is_ipopts(hubrobo, grou
     path, ends at the optimum IPOPT finds for it (cost within 1e-4): the SQP's own, or
     IPOPT's where it hands over; not another local optimum (without its damping the SQP
     converged 1 % above IPOPT's on the flat lf swing)."""
-    from ramp_planner import plan
     terrain = None if ground == "flat" else load_terrain(ROUGH)
-    calls = []
-    original = plan.lrst_swing
-
-    def recorded(*args, **kwargs):
-        calls.append((args, kwargs, original(*args, **kwargs)))
-        return calls[-1][2]
-
-    monkeypatch.setattr(plan, "lrst_swing", recorded)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # no baseline fallback
-        plan.plan_crawl(hubrobo, CrawlGait(), "ramp", 0.5, cycles=1, terrain=terrain)
+    calls, original, _ = _planned_crawl(hubrobo, 1, terrain, monkeypatch)
     assert len(calls) == len(hubrobo.limb_names)
     handed_over = set()
     for args, kwargs, ipopt in calls:
@@ -210,20 +217,8 @@ def test_a_crawl_warm_starts_every_later_swing_at_ipopts_optimum(hubrobo, ground
     guess); every later one starts from its limb's last optimum (from the third cycle on,
     with the SQP's multipliers), is solved by the SQP, and ends at the optimum IPOPT finds
     for it cold, within 1e-4."""
-    from ramp_planner import plan
     terrain = None if ground == "flat" else load_terrain(ROUGH)
-    calls = []
-    original = plan.lrst_swing
-
-    def recorded(*args, **kwargs):
-        result = original(*args, **kwargs)
-        calls.append((args, kwargs, result))
-        return result
-
-    monkeypatch.setattr(plan, "lrst_swing", recorded)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # no baseline fallback
-        planned = plan.plan_crawl(hubrobo, CrawlGait(), "ramp", 0.5, cycles=3, terrain=terrain)
+    calls, original, planned = _planned_crawl(hubrobo, 3, terrain, monkeypatch)
     assert planned.diagnostics.verdict.value == "ok"
     legs = len(hubrobo.limb_names)
     assert len(calls) == 3 * legs

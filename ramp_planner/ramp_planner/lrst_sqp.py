@@ -127,6 +127,13 @@ class Multipliers(NamedTuple):
     hessian: np.ndarray | None = None  # 11 x 11: a warm start's certificate's
 
 
+def _pad(slots: np.ndarray, values: np.ndarray, padding=None) -> None:
+    """A mapped function's argument (one row per slot) filled with ``values``; the slots
+    left over with ``padding``, or the last value (a sample the map can evaluate)."""
+    slots[:len(values)] = values
+    slots[len(values):] = values[-1] if padding is None else padding
+
+
 def _still(d: np.ndarray) -> bool:
     """A step below STEP_TOL in every variable (a3, a4 and s* alone would leave a slack
     epigraph variable unseen)."""
@@ -311,6 +318,7 @@ class SqpProblem:
             f"lrst_sqp_gauss_newton_{GN_SLOTS}", "serial", GN_SLOTS, [0, 2], [0]),
             with_jacobian=False))
         self._qp: dict[tuple[str, int], Buffered] = {}  # by memory and number of rows
+
     def qp(self, rows: int, fresh: bool = False, memory: str = "working set") -> Buffered:
         """The QP of ``rows`` rows in ``memory`` (the working set's, the certificate's).
         qpOASES hot-starts every call from its memory's last QP, which is fast within a
@@ -481,8 +489,7 @@ class SqpProblem:
             return f"working set of {k} samples and {m} rows beyond the slots"
         slot = self.slots[count]
         slot.args[0][:], slot.args[3][:] = x, dz
-        basis = slot.args[1].reshape(count, 24)
-        basis[:k], basis[k:] = self.basis_slots[samples], self.basis_slots[samples[-1]]
+        _pad(slot.args[1].reshape(count, 24), self.basis_slots[samples])
         grad, = slot()
         if hess is None:
             hess = self._hessian(self._gauss_newton(x, samples, lam_lin, lam_ang),
@@ -532,13 +539,11 @@ class SqpProblem:
         gn.args[0][:] = x
         hot = samples[(lam_lin[samples] != 0) | (lam_ang[samples] != 0)]
         total = np.zeros(36)
-        basis = gn.args[1].reshape(GN_SLOTS, 24)
         for first in range(0, hot.size, GN_SLOTS):
             chunk = hot[first:first + GN_SLOTS]
-            c = chunk.size
-            basis[:c], basis[c:] = self.basis_slots[chunk], self.basis_slots[chunk[-1]]
+            _pad(gn.args[1].reshape(GN_SLOTS, 24), self.basis_slots[chunk])
             for arg, lam in ((gn.args[3], lam_lin), (gn.args[4], lam_ang)):
-                arg[:c], arg[c:] = lam[chunk], 0.0  # padding slots weigh nothing
+                _pad(arg, lam[chunk], 0.0)  # padding slots weigh nothing
             total += gn()[0]
         return total
 
