@@ -65,12 +65,15 @@ def test_transforms_chain_to_pinocchios_gripper_placements(name):
             assert np.allclose(got.rotation, want.rotation, atol=1e-9)
 
 
-def run_bag(path, robot, ticks=5, odom_first=True, with_urdf=True):
+def run_bag(path, robot, ticks=5, order="odom_first", with_urdf=True, lost=()):
     """A bag of a moving robot as the simulator publishes it (joint states and odom with the
-    same stamps, in either order), and the configurations."""
+    same stamps), as a recorder may receive them: odom first, joint states first, or each odom
+    after the next tick's joint state (a lagging subscription); the odoms of the ``lost``
+    ticks never come. Returns the configurations."""
     bag, rng, qs = Bag(path, robot=robot.name), np.random.default_rng(2), []
     if with_urdf:
         bag.put("/robot_description", 0.0, String(data=robot.urdf_xml))
+    late = []
     for k in range(ticks):
         t = 0.1 * (k + 1)
         q = random_q(robot, rng)
@@ -83,9 +86,17 @@ def run_bag(path, robot, ticks=5, odom_first=True, with_urdf=True):
          od.pose.pose.orientation.w) = quat
         for msg in (js, od):
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(t * S)), S)
-        for topic, msg in ((("/odom", od), ("/joint_states", js)) if odom_first
-                           else (("/joint_states", js), ("/odom", od))):
+        odoms = [] if k in lost else [("/odom", od)]
+        if order == "odom_first":
+            pair = odoms + [("/joint_states", js)]
+        elif order == "joints_first":
+            pair = [("/joint_states", js)] + odoms
+        else:  # odom_late
+            pair, late = [("/joint_states", js)] + late, odoms
+        for topic, msg in pair:
             bag.put(topic, t, msg)
+    for topic, msg in late:
+        bag.put(topic, t, msg)
     bag.close()
     return qs
 
@@ -96,11 +107,12 @@ def decoded(bag_dir):
                 for c, _, raw in reader.messages() if c.topic in ("/tf", "/tf_static")]
 
 
-@pytest.mark.parametrize("odom_first", [True, False])
-def test_bag_tf_adds_transforms_rosbags_decodes_them(tmp_path, hubrobo, odom_first):
+@pytest.mark.parametrize("order", ["odom_first", "joints_first", "odom_late"])
+def test_bag_tf_adds_transforms_rosbags_decodes_them(tmp_path, hubrobo, order):
     """Each joint state's /tf carries the base of its own stamp's odom, whichever came
-    first; rosbags decodes /tf and /tf_static; the copy keeps every original message."""
-    qs = run_bag(tmp_path / "in", hubrobo, odom_first=odom_first)
+    first, and when the odom lags a tick behind; rosbags decodes /tf and /tf_static; the copy
+    keeps every original message."""
+    qs = run_bag(tmp_path / "in", hubrobo, order=order)
     assert bag_main(["tf", str(tmp_path / "in"), "--out", str(tmp_path / "out")]) == 0
     messages = decoded(tmp_path / "out")
     static = [m for t, m in messages if t == "/tf_static"]
@@ -126,6 +138,24 @@ def test_bag_tf_adds_transforms_rosbags_decodes_them(tmp_path, hubrobo, odom_fir
     kept = [(m.topic, m.log_time_ns, m.data) for m in copy[1] if not m.topic.startswith("/tf")]
     assert kept == [(m.topic, m.log_time_ns, m.data) for m in src[1]]
     assert TF_ADDED in (tmp_path / "out" / "metadata.yaml").read_text()
+
+
+@pytest.mark.parametrize("order", ["odom_first", "odom_late"])
+def test_a_joint_state_whose_odom_never_comes_takes_the_one_before(tmp_path, hubrobo, order):
+    """Tick 2's odom is lost: its /tf goes out (no joint state is dropped) with tick 1's
+    base, and tick 3's with its own again."""
+    qs = run_bag(tmp_path / "in", hubrobo, order=order, lost=(2,))
+    assert bag_main(["tf", str(tmp_path / "in"), "--out", str(tmp_path / "out")]) == 0
+    moving = [m for t, m in decoded(tmp_path / "out") if t == "/tf"]
+    assert len(moving) == len(qs)
+
+    def base(msg):
+        ts = next(ts for ts in msg.transforms if ts.header.frame_id == "world")
+        return np.array([ts.transform.translation.x, ts.transform.translation.y,
+                         ts.transform.translation.z])
+    for k, source in enumerate([0, 1, 1, 3, 4]):
+        assert np.allclose(base(moving[k]), hubrobo.base_placement(qs[source]).translation,
+                           atol=1e-12)
 
 
 def test_bag_tf_refuses_a_bag_with_transforms_or_without_a_urdf(tmp_path, hubrobo, capsys):

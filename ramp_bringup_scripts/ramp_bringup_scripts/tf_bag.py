@@ -11,6 +11,7 @@ that has /tf already, or no URDF on /robot_description, is refused with the reas
 from __future__ import annotations
 
 import os
+from collections import deque
 from pathlib import Path
 
 import yaml
@@ -31,18 +32,24 @@ TF_ADDED = "tf_added_from"  # custom_data key of a bag written by ``bag tf``: it
 class TfRecorder:
     """Serialized robot_description, odom and joint_states in, serialized /tf_static (once
     per URDF) and /tf messages out, stamped as the joint states. The base's transform is
-    the odom of the joint state's own stamp (the simulator publishes both at each tick,
-    in either order): a joint state waits for it until the next joint state, which sends
-    it with the latest odom instead. A message that does not decode is skipped (the bag
-    keeps it as it came)."""
+    the odom of the joint state's own stamp: the simulator publishes both at each tick, but
+    the two topics arrive independently, so joint states wait in order for their odom. One
+    whose odom cannot come any more (a later odom came, or MAX_WAITING joint states wait)
+    goes with the latest odom stamped before it. A message that does not decode is skipped
+    (the bag keeps it as it came)."""
+
+    # Joint states held for their odom: a second of the simulator's 100 Hz ticks, far
+    # more than DDS reorders two topics on loopback, bounded so a run without odom flows.
+    MAX_WAITING = 100
 
     def __init__(self, urdf_xml: str | None, roles: dict[str, str]):
         self.roles = roles  # topic name -> its DESIGN.md name
+        self.with_odom = ODOM in roles.values()  # else joint states never wait
         self.codec = TfCodec()
         self.synth = TfSynth(urdf_xml) if urdf_xml else None
         self.static_sent = False
-        self.odom_stamp: int | None = None
-        self.pending: tuple[int, list, list] | None = None  # a joint state awaiting its odom
+        self.odoms: dict[int, tuple] = {}  # stamp -> (position, quaternion xyzw), recent
+        self.waiting: deque[tuple[int, list, list]] = deque()  # joint states, by arrival
 
     def take(self, topic: str, data: bytes) -> list[tuple[str, bytes]]:
         role = self.roles.get(topic)
@@ -59,27 +66,40 @@ class TfRecorder:
             if role == ODOM:
                 msg = deserialize_message(data, Odometry)
                 p, o = msg.pose.pose.position, msg.pose.pose.orientation
-                self.synth.odom((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
-                self.odom_stamp = _stamp(msg)
-                if self.pending is not None and self.pending[0] == self.odom_stamp:
-                    return self._send()
-                return []
+                self.odoms[_stamp(msg)] = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+                while len(self.odoms) > 2 * self.MAX_WAITING:
+                    del self.odoms[min(self.odoms)]
+                return self._drain()
             msg = deserialize_message(data, JointState)
         except Exception:  # noqa: BLE001 - undecodable CDR or an unparsable URDF: none
             return []
-        out = self._send() if self.pending is not None else []  # its odom never came
-        self.pending = (_stamp(msg), list(msg.name), list(msg.position))
-        if self.odom_stamp == self.pending[0]:
-            out += self._send()
-        return out
+        self.waiting.append((_stamp(msg), list(msg.name), list(msg.position)))
+        return self._drain()
 
     def flush(self) -> list[tuple[str, bytes]]:
-        """The last joint state's transforms, if its odom never came (the run's end)."""
-        return self._send() if self.pending is not None and self.synth is not None else []
+        """The transforms of the joint states still waiting for their odom (the run's end)."""
+        if self.synth is None:
+            return []
+        return self._drain(everything=True)
 
-    def _send(self) -> list[tuple[str, bytes]]:
-        stamp, names, positions = self.pending
-        self.pending = None
+    def _drain(self, everything: bool = False) -> list[tuple[str, bytes]]:
+        """Sends the waiting joint states, oldest first, while the front one's odom is known
+        or cannot come any more."""
+        out = []
+        newest = max(self.odoms, default=None)
+        while self.waiting:
+            stamp = self.waiting[0][0]
+            if stamp not in self.odoms and not (
+                    everything or not self.with_odom or len(self.waiting) > self.MAX_WAITING
+                    or (newest is not None and newest > stamp)):
+                break
+            before = [s for s in self.odoms if s <= stamp]
+            if before:
+                self.synth.odom(*self.odoms[max(before)])
+            out += self._send(*self.waiting.popleft())
+        return out
+
+    def _send(self, stamp: int, names: list, positions: list) -> list[tuple[str, bytes]]:
         out = []
         if not self.static_sent:
             self.static_sent = True
