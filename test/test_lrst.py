@@ -107,7 +107,8 @@ def test_relaxed_solve_is_the_optimum_of_the_full_problem(hubrobo, case):
     directly from the same start, reaches the same optimum."""
     q, start, goal, result = case
     problem = lrst.lrst_problem(hubrobo, "lh", lrst.n_samples(PERIOD))
-    problem.solve(start, goal, HEIGHT, PERIOD, q, lrst.LrstWeights())
+    problem.solve(start, goal, HEIGHT, PERIOD, q, lrst.LrstWeights(),
+                  solver=lrst.LrstSolver.IPOPT)
     assert len(problem.last_stats) == 1  # the limits held at every sample
     p = problem.params(start, goal, HEIGHT, PERIOD, q, lrst.LrstWeights())
     a3, a4 = result.swing.points[3], result.swing.points[4]
@@ -127,7 +128,8 @@ def test_relaxed_solve_is_the_optimum_of_the_full_problem(hubrobo, case):
 
 def test_a_limit_broken_by_the_relaxed_optimum_is_enforced_by_the_full_solve(hubrobo, case):
     """Tighten one joint of lh between the baseline's range and the unconstrained LRST's:
-    the relaxed optimum breaks it, so the full problem is solved and keeps it everywhere."""
+    the relaxed optimum breaks it, so IPOPT's full problem is solved and keeps it everywhere;
+    the SQP keeps it too, at the same optimum."""
     from dataclasses import replace
     from ramp_planner.robots import load_robot
     q, start, goal, free = case
@@ -143,10 +145,15 @@ def test_a_limit_broken_by_the_relaxed_optimum_is_enforced_by_the_full_solve(hub
     robot.limbs["lh"] = replace(robot.limbs["lh"], upper=upper)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a fallback would fail the test
-        result = lrst.lrst_swing(robot, q, "lh", goal, HEIGHT, PERIOD, start=start)
-    problem = lrst.lrst_problem(robot, "lh", lrst.n_samples(PERIOD))
-    assert len(problem.last_stats) == 2  # relaxed, rejected, then the full problem
+        result = lrst.lrst_swing(robot, q, "lh", goal, HEIGHT, PERIOD, start=start,
+                                 solver=lrst.LrstSolver.IPOPT)
+        problem = lrst.lrst_problem(robot, "lh", lrst.n_samples(PERIOD))
+        assert len(problem.last_stats) == 2  # relaxed, rejected, then the full problem
+        fast = lrst.lrst_swing(robot, q, "lh", goal, HEIGHT, PERIOD, start=start)
     score = lrst.score_swing(robot, q, "lh", result.swing, HEIGHT)
     assert result.success and score["limit_margin"] >= 0
+    assert fast.solver == "sqp", fast.status
+    assert lrst.score_swing(robot, q, "lh", fast.swing, HEIGHT)["limit_margin"] >= 0
+    assert fast.cost == pytest.approx(result.cost, rel=1e-4)
     assert score["phi"][:, j].max() <= upper[j]
     assert score["phi"][:, j].max() > upper[j] - 1e-3  # the limit is what stopped it

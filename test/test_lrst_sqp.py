@@ -1,9 +1,8 @@
-"""lrst_sqp, LRST's opt-in SQP: its compiled rows against LrstProblem's own graph, its
+"""lrst_sqp, LRST's SQP (the default solver): its compiled rows against LrstProblem's own graph, its
 linearisation against finite differences of them, a warm start's certificate; each
 HubRobo leg's first swing from the stance (flat, on the rough asteroid) solved by the SQP
 to IPOPT's optimum; every swing of a first crawl cycle, flat and rough, solved cold by the
-SQP path at IPOPT's optimum (on the flat lf swing the SQP hands over); the dual-arm step
-at IPOPT's optimum either way."""
+SQP itself at IPOPT's optimum; the dual-arm step by the SQP at IPOPT's optimum."""
 import warnings
 
 import numpy as np
@@ -11,7 +10,8 @@ import pytest
 
 from ramp_planner import kinematics, lrst
 from ramp_planner.gait import CrawlGait
-from ramp_planner.lrst_sqp import GN_SLOTS, SLOT_SIZES
+from ramp_planner.robots import load_robot
+from ramp_planner.lrst_sqp import HESSIAN_SLOTS, SLOT_SIZES
 from ramp_planner.terrain import load_terrain
 
 ROUGH = "{kind: asteroid, seed: 1, rms_m: 0.003, correlation_m: 0.02}"
@@ -67,9 +67,9 @@ def test_the_sqp_rows_are_ipopts_problem(hubrobo):
 
 def test_the_sqp_linearisation_is_the_finite_difference_of_its_rows(hubrobo):
     """The working slots' row gradients and the height rows' against central differences of
-    the rows in all 11 variables; the Gauss-Newton Hessian of the samples with a non-zero
-    multiplier (more than one call's GN_SLOTS) against 2 sum lam J^T J, with J the central
-    difference of LrstProblem's dL/dt in a3, a4."""
+    the rows in all 11 variables; the momentum rows' Hessian in a3, a4 of the samples with a
+    non-zero multiplier (more than one call's HESSIAN_SLOTS), weighted by them, against
+    second central differences of the rows' values."""
     sqp, problem, x, p = _sqp_point(hubrobo)
     count = SLOT_SIZES[0]
     samples = np.linspace(3, 97, count).astype(int)
@@ -81,13 +81,13 @@ def test_the_sqp_linearisation_is_the_finite_difference_of_its_rows(hubrobo):
     grad = slot()[0].reshape(count, 12, 11).copy()
     rng = np.random.default_rng(1)
     lam_lin, lam_ang = np.zeros(101), np.zeros(101)
-    hot = samples[rng.choice(count, GN_SLOTS + 4, replace=False)]
+    hot = samples[rng.choice(count, HESSIAN_SLOTS + 4, replace=False)]
     lam_lin[hot], lam_ang[hot] = rng.uniform(0, 1, hot.size), rng.uniform(0, 1, hot.size)
     lam_ang[hot[0]] = 0.0  # a sample that pins only one group
     lam_lin[99] = 1.0  # a multiplier outside the working samples (3 to 97) counts for nothing
-    for f in (sqp.gauss_newton, slot):
+    for f in (sqp.hessian_fd, slot):
         f.args[2][:] = ev.args[1]
-    hess = sqp._gauss_newton(x, samples, lam_lin, lam_ang)
+    hess = sqp._momentum_hessian(x, samples, lam_lin, lam_ang)
     height_grad = ev.res[2].reshape(11, 4).T.copy()
     step = 1e-6
     fd = np.zeros((12, 101, 11))
@@ -100,16 +100,19 @@ def test_the_sqp_linearisation_is_the_finite_difference_of_its_rows(hubrobo):
         fd_heights[:, j] = (hp - hm) / (2 * step)
     assert np.allclose(grad, fd[:, samples].transpose(1, 0, 2), rtol=1e-5, atol=1e-7)
     assert np.allclose(height_grad, fd_heights, rtol=1e-6, atol=1e-8)
-    jac = np.zeros((len(sqp.lin) + len(sqp.ang), count, 6))
+
+    def weighted(x):  # the multiplier-weighted momentum rows, from LrstProblem's own graph
+        ldot = np.array(problem.profile(x, p)[0])[:, samples]
+        return float(lam_lin[samples] @ (ldot[sqp.lin] ** 2).sum(0)
+                     + lam_ang[samples] @ (ldot[sqp.ang] ** 2).sum(0))
+    h2, expected = 1e-4, np.zeros((6, 6))
     for j in range(6):
-        e = np.zeros(11)
-        e[j] = step
-        lp, lm = (np.array(problem.profile(x + s * e, p)[0])[:, samples] for s in (1, -1))
-        jac[:, :, j] = (lp - lm) / (2 * step)
-    jl, ja = jac[sqp.lin], jac[sqp.ang]
-    expected = 2 * (np.einsum("k,ikj,ikl->jl", lam_lin[samples], jl, jl)
-                    + np.einsum("k,ikj,ikl->jl", lam_ang[samples], ja, ja))
-    assert np.allclose(hess.reshape(6, 6), expected, rtol=1e-5, atol=1e-8)
+        for m in range(6):
+            ej, em = np.zeros(11), np.zeros(11)
+            ej[j], em[m] = h2, h2
+            expected[j, m] = (weighted(x + ej + em) - weighted(x + ej - em)
+                              - weighted(x - ej + em) + weighted(x - ej - em)) / (4 * h2 * h2)
+    assert np.allclose(hess.reshape(6, 6), expected, rtol=1e-4, atol=1e-6)
 
 
 def _gait_swings(robot, terrain=None):
@@ -160,38 +163,34 @@ def test_the_sqp_solves_each_first_swing_to_ipopts_optimum(hubrobo, ground):
         assert sqp.cost == pytest.approx(ipopt.cost, rel=1e-4), limb
 
 
+@pytest.mark.parametrize("name", ["hubrobo", "hexapod"])
 @pytest.mark.parametrize("ground", ["flat", "rough"])
-def test_a_first_crawl_cycle_solved_cold_by_the_sqp_path_is_ipopts(hubrobo, ground,
-                                                                   monkeypatch):
-    """Every swing of a first crawl cycle (no warm start yet), solved again cold by the SQP
-    path, ends at the optimum IPOPT finds for it (cost within 1e-4): the SQP's own, or
-    IPOPT's where it hands over; not another local optimum (without its damping the SQP
-    converged 1 % above IPOPT's on the flat lf swing)."""
+def test_a_first_crawl_cycle_is_solved_cold_by_the_sqp_at_ipopts_optimum(name, ground,
+                                                                         monkeypatch):
+    """Every swing of a first crawl cycle (no warm start yet), as the planner solves it:
+    by the SQP itself, no hand-over, at the optimum IPOPT finds for it (cost within 1e-4),
+    not another local optimum (with a Gauss-Newton Hessian and a penalty that only grew, 7
+    of these 16 handed over or converged 1 % above)."""
+    robot = load_robot(name)
     terrain = None if ground == "flat" else load_terrain(ROUGH)
-    calls, original, _ = _planned_crawl(hubrobo, 1, terrain, monkeypatch)
-    assert len(calls) == len(hubrobo.limb_names)
-    handed_over = set()
-    for args, kwargs, ipopt in calls:
-        assert kwargs["warm"] is None and ipopt.solver == "ipopt"
-        fast = original(*args, **{**kwargs, "solver": lrst.LrstSolver.SQP})
-        if fast.solver != "sqp":  # IPOPT's answer, saying why
-            handed_over.add(args[2])
-            assert fast.solver == "ipopt" and "(SQP: " in fast.status
+    calls, original, _ = _planned_crawl(robot, 1, terrain, monkeypatch)
+    assert len(calls) == len(CrawlGait().order)
+    for args, kwargs, fast in calls:
+        assert kwargs["warm"] is None and fast.solver == "sqp", (args[2], fast.status)
+        ipopt = original(*args, **{**kwargs, "solver": lrst.LrstSolver.IPOPT})
+        assert ipopt.solver == "ipopt" and ipopt.success
         assert fast.cost == pytest.approx(ipopt.cost, rel=1e-4), (args[2], fast.status)
-    assert handed_over == ({"lf"} if ground == "flat" else set())
 
 
-def test_the_dual_arm_step_gets_ipopts_optimum_either_way(dual_arm):
+def test_the_dual_arm_step_is_the_sqps_at_ipopts_optimum(dual_arm):
     q = dual_arm.stance_q()
     start = kinematics.gripper_tasks(dual_arm, q)["swing"]
     goal = start + [0.15, 0.0, 0.0]
-    costs = {}
-    for solver in lrst.LrstSolver:
-        res = lrst.lrst_swing(dual_arm, q, "swing", goal, 0.07, 2.0, start=start,
-                              solver=solver)
-        assert res.success
-        costs[solver] = res.cost
-    assert costs[lrst.LrstSolver.SQP] == pytest.approx(costs[lrst.LrstSolver.IPOPT], rel=1e-4)
+    results = {solver: lrst.lrst_swing(dual_arm, q, "swing", goal, 0.07, 2.0, start=start,
+                                       solver=solver) for solver in lrst.LrstSolver}
+    fast, ipopt = results[lrst.LrstSolver.SQP], results[lrst.LrstSolver.IPOPT]
+    assert fast.solver == "sqp" and ipopt.solver == "ipopt" and ipopt.success, fast.status
+    assert fast.cost == pytest.approx(ipopt.cost, rel=1e-4)
 
 
 def test_a_warm_start_is_the_swing_re_expressed_for_its_new_ends():
@@ -213,21 +212,20 @@ def test_a_warm_start_is_the_swing_re_expressed_for_its_new_ends():
 
 @pytest.mark.parametrize("ground", ["flat", "rough"])
 def test_a_crawl_warm_starts_every_later_swing_at_ipopts_optimum(hubrobo, ground, monkeypatch):
-    """Three crawl cycles: the first cycle's swings are IPOPT's (cold, from the lab's
-    guess); every later one starts from its limb's last optimum (from the third cycle on,
-    with the SQP's multipliers), is solved by the SQP, and ends at the optimum IPOPT finds
-    for it cold, within 1e-4."""
+    """Three crawl cycles: the first cycle's swings are solved cold (from the lab's guess);
+    every later one starts from its limb's last optimum with the SQP's multipliers, is
+    solved by the SQP, and ends at the optimum IPOPT finds for it cold, within 1e-4."""
     terrain = None if ground == "flat" else load_terrain(ROUGH)
     calls, original, planned = _planned_crawl(hubrobo, 3, terrain, monkeypatch)
     assert planned.diagnostics.verdict.value == "ok"
     legs = len(hubrobo.limb_names)
     assert len(calls) == 3 * legs
     for args, kwargs, result in calls[:legs]:
-        assert kwargs["warm"] is None and result.solver == "ipopt"
-    for k, (args, kwargs, result) in enumerate(calls[legs:]):
+        assert kwargs["warm"] is None
+    for args, kwargs, result in calls[legs:]:
         assert kwargs["warm"] is not None and result.solver == "sqp", result.status
-        assert (kwargs["warm"].multipliers is not None) == (k >= legs)
-        cold = original(*args, **{**kwargs, "warm": None})
+        assert kwargs["warm"].multipliers is not None
+        cold = original(*args, **{**kwargs, "warm": None, "solver": lrst.LrstSolver.IPOPT})
         assert result.cost == pytest.approx(cold.cost, rel=1e-4)
 
 

@@ -1,5 +1,6 @@
 """The offline pipeline: a scenario planned by the core and tracked in the simulator core."""
 import math
+import re
 
 import pytest
 
@@ -32,8 +33,9 @@ def test_a_plan_cut_short_by_its_verdict_is_executed(hubrobo, capsys):
         assert main(["--scenario", "hubrobo_fmd_flat"]) == 0
     out = capsys.readouterr().out
     assert "verdict joint_limit" in out
-    assert "reason: t = 1.04 s: hubrobo limb 'lh': target [-0.0154, 0.1935, -0.0443] needs " \
-           "lh_joint1 = -60.5 deg, outside [-60.0, 60.0]" in out
+    # (the target's last digit is the LRST optimum's, to the solver's tolerance)
+    assert re.search(r"reason: t = 1\.04 s: hubrobo limb 'lh': target \[-0\.015\d, 0\.193\d, "
+                     r"-0\.044\d\] needs lh_joint1 = -60\.5 deg, outside \[-60\.0, 60\.0\]", out)
     assert "errors: []" in out and "floating: False" in out
 
 

@@ -1,4 +1,5 @@
-"""Low-Reaction Swing Trajectory (LRST), the paper's Eq. (2)-(4), solved by CasADi + IPOPT.
+"""Low-Reaction Swing Trajectory (LRST), the paper's Eq. (2)-(4), solved by lrst_sqp's SQP,
+with CasADi + IPOPT as its fallback and verification path.
 
 The swing is the 7th-order Bezier of Eq. (2) with a0 = a1 = a2 = start and a5 = a6 = a7 = goal;
 a3 and a4 are free. At samples t_k = k dt (k = 0..N, dt = T / N, N = round(T / 0.01)) the cost
@@ -23,9 +24,10 @@ changes their parameters (start, goal, height, period, base pose, weights). The 
 leaves out the joint-limit, reach and floor rows; they are checked at every sample after
 its solve, with the full problem's bounds, and the full problem is solved only if one breaks
 (LrstProblem). The per-sample function and its Jacobian run as compiled C (compiled.py) when
-a C compiler is available. ``solver=LrstSolver.SQP`` tries lrst_sqp's SQP first; a warm
-start (LrstWarmStart: the limb's last optimum, re-expressed for the new swing's ends) is
-solved by the SQP, with the cold path behind it.
+a C compiler is available. ``solver=LrstSolver.SQP`` (the default) tries lrst_sqp's SQP
+first, IPOPT only where it fails; ``LrstSolver.IPOPT`` solves by IPOPT alone. A warm start
+(LrstWarmStart: the limb's last optimum, re-expressed for the new swing's ends) is solved by
+the SQP, with the cold path behind it.
 """
 from __future__ import annotations
 
@@ -72,9 +74,8 @@ IPOPT_OPTIONS = {
 
 
 class LrstSolver(str, Enum):
-    """Who solves LRST: IPOPT (the default, and the verification path); or the SQP over the
-    near-active samples (lrst_sqp.py, opt-in while it does not converge on every swing),
-    IPOPT where it fails."""
+    """Who solves LRST: the SQP over the near-active samples (lrst_sqp.py, the default), IPOPT
+    where it fails; or IPOPT alone (the verification path)."""
 
     SQP = "sqp"
     IPOPT = "ipopt"
@@ -116,8 +117,8 @@ class LrstWarmStart:
     and a4 relative to the goal in the swing's frame (_swing_frame), s* and the epigraph
     variables. A periodic gait repeats each limb's swing relative to the base, so the limb's
     last optimum is where its next solve starts (the SQP's warm start), with the SQP's
-    multipliers where the SQP found it (IPOPT's, in the SQP's Gauss-Newton model, started a
-    rough swing on which the SQP then stalled)."""
+    multipliers where the SQP found it (IPOPT's, in the SQP's model, started a rough swing on
+    which the SQP then stalled)."""
 
     a3: tuple[float, float, float]
     a4: tuple[float, float, float]
@@ -287,7 +288,7 @@ class LrstProblem:
                     and np.all(g <= self.hi_limits))
 
     def solve(self, start, goal, height, period, q, weights: LrstWeights,
-              floor: np.ndarray | None = None, solver: LrstSolver = LrstSolver.IPOPT,
+              floor: np.ndarray | None = None, solver: LrstSolver = LrstSolver.SQP,
               warm: LrstWarmStart | None = None):
         """(a3, a4, stats, wall time) from the lab's initial guess. ``solver`` SQP: the SQP
         (stats: {"success", "return_status", "iter_count", "solver": "sqp"}), and IPOPT
@@ -418,7 +419,7 @@ def score_swing(robot: Robot, q: np.ndarray, limb: str, swing, height: float,
 def lrst_swing(robot: Robot, q: np.ndarray, limb: str, goal, height: float, period: float,
                weights: LrstWeights = LrstWeights(), start=None, dt: float = SAMPLE_DT,
                terrain=None, clearance: float = 0.0,
-               solver: LrstSolver = LrstSolver.IPOPT,
+               solver: LrstSolver = LrstSolver.SQP,
                warm: LrstWarmStart | None = None) -> LrstResult:
     """LRST of ``limb`` from its gripper in configuration q (or ``start``) to ``goal`` (world
     task coordinates), ``height`` above the start along the surface normal, over ``period``

@@ -1,9 +1,7 @@
-"""LRST's SQP solver (opt-in, lrst.LrstSolver.SQP): SQP over the near-active samples of
-LRST's problem (lrst.py), with IPOPT (lrst.LrstProblem) as the verification path and the
-fallback. Work in progress towards onboard speed: on HubRobo's swings it reaches IPOPT's
-optimum where it converges (on the hexapod's flat lf it converges to another local
-optimum), not yet on every swing within MAX_ITER; from a warm start it is about ten times
-faster than BOBYQA, from a cold one not yet (make bench prints both, swing by swing).
+"""LRST's SQP solver (lrst.LrstSolver.SQP, the planner's): SQP over the near-active samples
+of LRST's problem (lrst.py), with IPOPT (lrst.LrstProblem) as the verification path and the
+fallback where it does not converge within MAX_ITER. make bench prints both, swing by swing,
+cold and warm.
 
 The problem is LrstProblem's full one, row for row (the epigraph of the paper's Eq. (3)-(4):
 s_lin^2 >= |dL_lin/dt_k|^2, s_ang^2 >= |dL_ang/dt_k|^2, z(s*) >= z_k, e >= +-(h - z(s*)),
@@ -21,17 +19,21 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
   - ``slots``: the working samples' row gradients, in the fewest fixed slots that hold
     them, with the Bezier basis folded in, so the Jacobian is in (a3, a4) alone (6 columns,
     not the 27 of the task-space inputs; reverse mode, one sweep per row group);
-  - ``gauss_newton``: the Gauss-Newton Hessian of the momentum rows, only at the samples
-    whose multiplier is not zero (a handful: the rows that pin the optimum);
+  - ``hessian_fd``: the multiplier-weighted gradient of the momentum rows at x and at x
+    moved along each of a3, a4's six axes, only at the samples whose multiplier is not zero
+    (a handful: the rows that pin the optimum), one reverse sweep each;
   the merit and the final check are over every sample, so no row is ever left unchecked;
-- the Hessian is Gauss-Newton's for the momentum rows (2 J^T J weighted by their
-  multipliers) plus the exact one of z(s*), made positive definite: near the optimum a
-  handful of active rows pins (a3, a4), and the tail converges about quadratically (Powell's
-  damped BFGS and Dennis-Gay-Welsch's structured update converged on fewer of the gait's
-  swings); damped (Levenberg-Marquardt) on a3, a4 where the line search cuts steps short;
+- the Hessian of the Lagrangian: the momentum rows' by forward differences of those
+  gradients (Gauss-Newton's 2 J^T J misses their curvature, which the peaks' large
+  residuals weigh fully: it crept along valleys on the flat swings), z(s*)'s exact, made
+  positive definite; damped (Levenberg-Marquardt) on a3, a4 where the line search cuts
+  steps short;
 - one small dense QP per iteration (qpOASES through CasADi's conic interface, hot-started
   from the previous QP, built anew where that fails), and a nonmonotone l1-merit line
-  search, so that the Maratos effect does not stall the tail;
+  search with a second-order correction of a refused full step, so that the Maratos effect
+  does not stall the tail; its penalty follows the multipliers down as well as up (Powell's)
+  and ignores a row whose gradient vanished (z(s*) >= z_k with s* on sample k at the peak,
+  where LICQ fails and the multiplier grows without bound: it had frozen the line search);
 - a warm start (lrst.LrstWarmStart) carries the multipliers and the last Hessian of the SQP
   solve it came from: a repeated swing is certified in one small QP over its active rows
   alone, with that Hessian; else the first working-set Hessian is built from those
@@ -64,13 +66,17 @@ from .robots import Robot
 SLOT_SIZES = (16, 48)  # samples linearised per iteration (the smallest that holds the set):
 # a warm start's active rows, and a working set; each is compiled, a second or two of a
 # first build per limb
-GN_SLOTS = 8  # samples per call of the Gauss-Newton Hessian: those with a non-zero multiplier
-# (at most 7 in the gait's traces; more take several calls)
+HESSIAN_SLOTS = 8  # samples per call of the momentum rows' Hessian: those with a non-zero
+# multiplier (at most 7 in the gait's traces; more take several calls)
+# The Hessian's forward-difference step (a3, a4 in m, about 0.1): its truncation error
+# (1e-7 relative) and rounding (1e-9) only slow the tail; convergence is the QP's zero step
+FD_STEP = 1e-7
 QP_SIZES = (32, 64, 128)  # rows of the QP, padded with free rows
 MAX_ITER = 40
 # qpOASES: its default budget of working-set changes (nWSR) can run out on a cold start
 # with a hundred rows; a QP that runs out is a failure (the SQP hands over to IPOPT)
 QP_OPTIONS = {"printLevel": "none", "nWSR": 2000, "error_on_fail": False}
+DEGENERATE = 1e-3  # a QP row whose gradient is this fraction of the rows' median (LICQ fails)
 STEP_TOL = 1e-7  # m (and s* units): a step this small has converged (0.1 um)
 FEAS_TOL = 1e-9  # a row this far beyond its bound is violated (the rows' own units)
 # A row's local maximum joins the working set within this band of its bound: the momentum
@@ -85,9 +91,9 @@ FLOOR_BAND = 0.005  # m
 # eigenvalue of (a3, a4, s*)'s block (at least 1): raised (to DAMPING_MIN, then DAMPING_GROW
 # times, at most DAMPING_MAX) after a line search that cut the step below SHORT_STEP,
 # lowered as much after a full step (0 below DAMPING_MIN). Where full steps are refused the
-# Gauss-Newton model is wrong over the step (a momentum row's curvature it does not hold);
-# undamped, the SQP crept there, or converged to another local optimum (ramp_planner's
-# README, "Bench"). A damped step's smallness proves nothing: only an undamped one converges.
+# quadratic model is wrong over the step; undamped, the Gauss-Newton SQP crept there, or
+# converged to another local optimum (ramp_planner's README, "Bench"). A damped step's
+# smallness proves nothing: only an undamped one converges.
 DAMPING_MIN, DAMPING_GROW, DAMPING_MAX, SHORT_STEP = 1e-3, 10.0, 1e2, 0.25
 LIMIT_MARGIN = 1e-6  # rad, LrstProblem's: the same bounds
 REACH_MARGIN = 1e-4
@@ -174,8 +180,9 @@ def sample_functions(sym, normal, lower, upper, lin, ang
     - rows(x, B_k, par, floor_k, z(s*)): the 12 rows g <= 0 of Kind at the sample;
     - slot(x, B_k, par, dz): their gradients in x (11 x 12, a column per row), dz = z(s*)'s
       gradient in (a3, a4, s*);
-    - gauss_newton(x, B_k, par, lam_lin, lam_ang): the sample's Gauss-Newton Hessian of its
-      momentum rows, 2 lam J^T J of each group (6 x 6, in a3, a4)."""
+    - weighted_gradient(x, B_k, par, lam_lin, lam_ang): the gradient in a3, a4 of the
+      sample's momentum rows weighted by their multipliers, lam_lin |dL_lin/dt|^2 +
+      lam_ang |dL_ang/dt|^2 (one reverse sweep; its forward differences are the Hessian)."""
     from .lrst import sample_function
     x, bk, par = ca.SX.sym("x", 11), ca.SX.sym("B", 8, 3), ca.SX.sym("par", 22)
     a = x[:6]
@@ -215,16 +222,14 @@ def sample_functions(sym, normal, lower, upper, lin, ang
     grad = ca.vertcat(cols(vjp[0, :], 7, -2 * x[7]), cols(vjp[1, :], 8, -2 * x[8]),
                       cols(gz - dz[:6].T, 6, -dz[6]),
                       cols(-jphi), cols(jphi), cols(-jc), cols(jc), cols(-gz))
-    # the Jacobian of dL/dt in a by reverse mode, one sweep per output: fewer operations
-    # here than casadi.jacobian's choice (6 inputs, 6 outputs)
-    jac = ca.jtimes(ldot, a, ca.SX.eye(nl), True).T
-    jl, ja = jac[lin, :], jac[ang, :]
-    hgn = 2 * (lam_lin * (jl.T @ jl) + lam_ang * (ja.T @ ja))
+    weighted = ca.SX(nl, 1)
+    weighted[lin], weighted[ang] = 2 * lam_lin * ldot[lin], 2 * lam_ang * ldot[ang]
+    wgrad = ca.jtimes(ldot, a, weighted, True)  # 6 x 1
     return (ca.Function("lrst_sqp_rows", [x, bk, par, floor, zs],
                         [ca.densify(rows), ca.sum1(_positive(rows)), ca.sum1(rows)]),
             ca.Function("lrst_sqp_slot", [x, bk, par, dz], [ca.densify(grad.T)]),
-            ca.Function("lrst_sqp_gauss_newton", [x, bk, par, lam_lin, lam_ang],
-                        [ca.densify(hgn)]))
+            ca.Function("lrst_sqp_weighted_gradient", [x, bk, par, lam_lin, lam_ang],
+                        [ca.densify(wgrad)]))
 
 
 def height_function(normal, mean_basis) -> ca.Function:
@@ -289,7 +294,7 @@ class SqpProblem:
                               axis=2)  # (N+1) x 8 x 3
         # each sample's 8 x 3 block column-major, as a slot's argument takes it
         self.basis_slots = self.basis.transpose(0, 2, 1).reshape(n1, 24).copy()
-        rows, slot, gauss_newton = sample_functions(
+        rows, slot, weighted_gradient = sample_functions(
             sym, self.normal, chain.lower + LIMIT_MARGIN, chain.upper - LIMIT_MARGIN,
             self.lin, self.ang)
         heights = height_function(self.normal, self.basis[:, :, 0].mean(0))
@@ -314,8 +319,10 @@ class SqpProblem:
         self.slots = {count: Buffered(compile_function(
             slot.map(f"lrst_sqp_slot_{count}", "serial", count, [0, 2, 3], []),
             with_jacobian=False)) for count in SLOT_SIZES}
-        self.gauss_newton = Buffered(compile_function(gauss_newton.map(
-            f"lrst_sqp_gauss_newton_{GN_SLOTS}", "serial", GN_SLOTS, [0, 2], [0]),
+        # the weighted gradients at x and at x + FD_STEP e_j (j over a3, a4) of HESSIAN_SLOTS
+        # samples in one call: a direction's slots, then the next's
+        self.hessian_fd = Buffered(compile_function(weighted_gradient.map(
+            f"lrst_sqp_hessian_fd_{HESSIAN_SLOTS}", "serial", 7 * HESSIAN_SLOTS, [2], []),
             with_jacobian=False))
         self._qp: dict[tuple[str, int], Buffered] = {}  # by memory and number of rows
 
@@ -350,7 +357,7 @@ class SqpProblem:
         tic = time.perf_counter()
         ev, n1 = self.evaluate, self.n + 1
         ev.args[1][:], ev.args[2][:], ev.args[3][0] = par, floor, height
-        for f in (*self.slots.values(), self.gauss_newton):
+        for f in (*self.slots.values(), self.hessian_fd):
             f.args[2][:] = par
         # views of the last evaluated point's results: its rows (12 x N+1, and sample by
         # sample), the height rows, the l1 violation and a sum that is finite where every
@@ -413,7 +420,7 @@ class SqpProblem:
                     step_qp = self._qp_step(x, samples, cols, rk, lam_lin, lam_ang, lam_z,
                                             gf, lbx, ubx, multipliers.hessian, "certificate")
                     if not isinstance(step_qp, str) and _still(step_qp[0]):
-                        _, lam_a, k, hess = step_qp
+                        _, lam_a, k, hess, _ = step_qp
                         return converged(it, k, self._multipliers(lam_a, cols, rk), hess,
                                          "converged (certified on its active rows)")
             ws.args[0][:], ws.args[1][:] = ev.res[0], x
@@ -424,9 +431,19 @@ class SqpProblem:
                                     used=used)
             if isinstance(step_qp, str):
                 return SqpSolve(x, False, step_qp, it + 1, time.perf_counter() - tic)
-            d, lam_a, k, hess = step_qp
+            d, lam_a, k, hess, a_rows = step_qp
             lam_lin, lam_ang, lam_z = self._multipliers(lam_a, cols, rk)
-            mu = max(mu, 1.1 * max(float(np.abs(lam_a[:rk.size + 4]).max()), 1e-3))
+            # The l1 merit's penalty: above every row's multiplier, lowered (halfway, as
+            # Powell's) when they are. A row whose gradient has vanished (z(s*) >= z_k with s*
+            # on sample k's time at the peak: LICQ fails) has an arbitrary multiplier, which
+            # grows without bound as it converges: it sets no penalty.
+            norms = np.linalg.norm(a_rows, axis=1)
+            lam_rows = np.where(norms >= DEGENERATE * np.median(norms),
+                                np.abs(lam_a[:rk.size + 4]), 0.0)
+            need = 1.1 * max(float(lam_rows.max()), 1e-3)
+            if need < mu:
+                merits.clear()  # the nonmonotone reference was another merit's
+            mu = need if mu == 0.0 else max(need, 0.5 * (mu + need))
             if _still(d) and worst_x <= FEAS_TOL and not damping:
                 # the QP's step from a point inside every row: x is a KKT point already
                 return converged(it, k, (lam_lin, lam_ang, lam_z), hess)
@@ -442,6 +459,13 @@ class SqpProblem:
                 if (ok and float(gf @ trial) + mu * float(violation[0])
                         <= reference + 1e-4 * step * slope) or step < 1e-3:
                     break
+                if ok and step == 1.0:  # the full step refused: corrected, then shorter
+                    corrected = self._second_order(trial, lam_a, a_rows, cols, rk)
+                    if corrected is not None and evaluate(corrected) and (
+                            float(gf @ corrected) + mu * float(violation[0])
+                            <= reference + 1e-4 * slope):
+                        d, trial = corrected - x, corrected
+                        break
                 step *= 0.5
             if not ok:
                 return SqpSolve(x, False, "not finite", it + 1, time.perf_counter() - tic)
@@ -492,7 +516,7 @@ class SqpProblem:
         _pad(slot.args[1].reshape(count, 24), self.basis_slots[samples])
         grad, = slot()
         if hess is None:
-            hess = self._hessian(self._gauss_newton(x, samples, lam_lin, lam_ang),
+            hess = self._hessian(self._momentum_hessian(x, samples, lam_lin, lam_ang),
                                  lam_lin[samples].sum(), lam_ang[samples].sum(), lam_z, dz_ds,
                                  damping)
         # the QP's arguments (h, g, a, lba, uba, lbx, ubx), written in its memory
@@ -522,7 +546,24 @@ class SqpProblem:
         d = res[0].copy()
         if qp.failed or not np.isfinite(d).all():
             return f"QP failed (return code {qp.buffer.ret()})"
-        return d, res[2].copy(), k, hess
+        return d, res[2].copy(), k, hess, a[:m + 4].copy()
+
+    def _second_order(self, trial, lam_a, a_rows, cols, rk) -> np.ndarray | None:
+        """A refused full step's second-order correction (Nocedal and Wright, 18.3): the
+        trial (the last evaluated point) moved by the least-norm step that zeroes its
+        values of the QP's active rows, linearised at x."""
+        n1, m = self.n + 1, rk.size
+        values = np.concatenate((self.evaluate.res[0].reshape(n1, 12)[cols, rk],
+                                 self.evaluate.res[1]))
+        norms = np.linalg.norm(a_rows, axis=1)
+        active = np.flatnonzero((lam_a[:m + 4] != 0) & (norms >= DEGENERATE * np.median(norms)))
+        if not active.size:
+            return None
+        a = a_rows[active]
+        try:
+            return trial - a.T @ np.linalg.solve(a @ a.T, values[active])
+        except np.linalg.LinAlgError:  # (dependent active rows)
+            return None
 
     def _multipliers(self, lam_a, cols, rk) -> tuple[np.ndarray, np.ndarray, float]:
         """The QP's row multipliers (_qp_step's) as Multipliers' terms."""
@@ -532,26 +573,35 @@ class SqpProblem:
         lam[rk[momentum], cols[momentum]] = lam_a[:m][momentum]
         return lam[0], lam[1], float(-lam_a[:m][rk == _ZMAX].sum() - lam_a[m] + lam_a[m + 1])
 
-    def _gauss_newton(self, x, samples, lam_lin, lam_ang) -> np.ndarray:
-        """The Gauss-Newton Hessian of the momentum rows of ``samples`` (6 x 6 flat, in a3,
-        a4): the sum over those of them with a non-zero multiplier, GN_SLOTS at a call."""
-        gn = self.gauss_newton
-        gn.args[0][:] = x
+    def _momentum_hessian(self, x, samples, lam_lin, lam_ang) -> np.ndarray:
+        """The Hessian in a3, a4 of the momentum rows of ``samples`` weighted by their
+        multipliers (6 x 6 flat), exact but for its forward differences of the compiled
+        gradients: Gauss-Newton's 2 J^T J misses the rows' curvature, which their residuals
+        (the peaks of |dL/dt|, not small) weigh as much. Only the samples with a non-zero
+        multiplier, HESSIAN_SLOTS at a call."""
+        f, c = self.hessian_fd, HESSIAN_SLOTS
         hot = samples[(lam_lin[samples] != 0) | (lam_ang[samples] != 0)]
-        total = np.zeros(36)
-        for first in range(0, hot.size, GN_SLOTS):
-            chunk = hot[first:first + GN_SLOTS]
-            _pad(gn.args[1].reshape(GN_SLOTS, 24), self.basis_slots[chunk])
-            for arg, lam in ((gn.args[3], lam_lin), (gn.args[4], lam_ang)):
-                _pad(arg, lam[chunk], 0.0)  # padding slots weigh nothing
-            total += gn()[0]
-        return total
+        points = f.args[0].reshape(7, c, 11)
+        points[:] = x
+        for j in range(6):
+            points[j + 1, :, j] += FD_STEP
+        total = np.zeros((6, 6))
+        for first in range(0, hot.size, c):
+            chunk = hot[first:first + c]
+            for direction in f.args[1].reshape(7, c, 24):
+                _pad(direction, self.basis_slots[chunk])
+            for arg, lam in ((f.args[3], lam_lin), (f.args[4], lam_ang)):
+                for direction in arg.reshape(7, c):
+                    _pad(direction, lam[chunk], 0.0)  # padding slots weigh nothing
+            grads = f()[0].reshape(7, c, 6).sum(1)
+            total += (grads[1:] - grads[0]).T / FD_STEP
+        return (0.5 * (total + total.T)).reshape(-1)
 
     @staticmethod
     def _hessian(hess_gn, lam_lin: float, lam_ang: float, lam_z: float, dz_ds,
                  damping: float = 0.0) -> np.ndarray:
-        """Gauss-Newton's for the momentum rows (_gauss_newton's sum, and the epigraph
-        variables' by their groups' multiplier sums), exact for z(s*)'s; made positive
+        """The momentum rows' (_momentum_hessian's, and the epigraph variables' by their
+        groups' multiplier sums) and z(s*)'s, exact; made positive
         definite; ``damping`` times its largest eigenvalue (at least 1) added on a3, a4."""
         # (a3, a4, s*)'s block; the other four variables' curvatures are its own eigenvalues
         b = np.zeros((7, 7))

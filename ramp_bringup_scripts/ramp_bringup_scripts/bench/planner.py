@@ -1,5 +1,5 @@
-"""Planner benchmarks: LRST (CasADi + IPOPT, exact derivatives) against the lab's published
-approach (derivative-free BOBYQA from NLopt, xtol_rel 1e-4, maxeval 1000, over the same
+"""Planner benchmarks: LRST (IPOPT and lrst_sqp's SQP, exact derivatives) against the lab's
+published approach (derivative-free BOBYQA from NLopt, xtol_rel 1e-4, maxeval 1000, over the same
 sampled cost with finite-differenced joint velocities and momentum), cold and from a warm
 start (the previous cycle's optimum: lrst_sqp's SQP, BOBYQA from the same point); LRST's two
 solvers side by side, swing by swing; one MD tick; a whole crawl-gait cycle, cold and warm.
@@ -164,10 +164,13 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
     x_bob, evals, t_bob, t_bob_wall = run.x, run.evaluations, run.seconds, run.wall_s
     t_eval, t_callback = run.eval_s, run.callback_s
 
-    lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start)  # warm cache
+    ipopt = lrst.LrstSolver.IPOPT  # lrst_speedup_vs_bobyqa is IPOPT's; the SQP's is below
+    lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start,
+                    solver=ipopt)  # warm cache
     times, res = [], None
     for _ in range(3):
-        res = lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start)
+        res = lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start,
+                              solver=ipopt)
         times.append(res.solve_time_s)
     t_lrst = statistics.median(times)
     iters = res.iterations
@@ -227,9 +230,9 @@ WARM_REPEATS = 21
 
 
 def warm_vs_bobyqa(hub, gait, weights) -> tuple[tuple[float, float], tuple[float, float]]:
-    """The lh swing of the second crawl cycle, started from the first cycle's optimum
-    (IPOPT's) re-expressed for it (lrst.LrstWarmStart), and of the third, started from the
-    second's (the SQP's, with its multipliers: the steady state of a gait), each by the SQP
+    """The lh swing of the second crawl cycle, started from the first cycle's optimum (a cold
+    solve's) re-expressed for it (lrst.LrstWarmStart), and of the third, started from the
+    second's (the steady state of a gait), each by the SQP
     and by BOBYQA from that same point: of both, (BOBYQA's time over the SQP's, the same
     with the SQP's time inside the planner's calls)."""
     runs = []
@@ -270,7 +273,7 @@ def _warm_swing(calls, weights, cycle: int) -> tuple[float, float]:
     bob = lrst.score_swing(robot, q, limb, lrst.BezierSwing(
         bezier.lrst_control_points(start, goal, run.x[:3], run.x[3:]), period), height, weights)
     moved = np.abs(np.r_[res.swing.points[3], res.swing.points[4]] - x_warm[:6]).max()
-    origin = "the first's optimum (IPOPT)" if cycle == 2 else "the second's (SQP)"
+    origin = "the first's optimum (cold)" if cycle == 2 else "the second's"
     print(f"  warm start (cycle {cycle}'s lh from {origin}): SQP "
           f"{t_sqp * 1e3:.2f} ms (median of {WARM_REPEATS}; inside the planner's calls "
           f"{t_planner * 1e3:.2f} ms, median of {len(calls)}), "
