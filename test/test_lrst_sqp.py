@@ -1,8 +1,9 @@
-"""lrst_sqp, LRST's SQP (the default solver): its compiled rows against LrstProblem's own graph, its
-linearisation against finite differences of them, a warm start's certificate; each
-HubRobo leg's first swing from the stance (flat, on the rough asteroid) solved by the SQP
-to IPOPT's optimum; every swing of a first crawl cycle, flat and rough, solved cold by the
-SQP itself at IPOPT's optimum; the dual-arm step by the SQP at IPOPT's optimum."""
+"""lrst_sqp, LRST's SQP (the default solver): its compiled rows against LrstProblem's own
+graph, its linearisation against finite differences of them, a warm start's certificate;
+each HubRobo leg's first swing from the stance (flat, on the rough asteroid) solved by the
+SQP to IPOPT's optimum; every swing of HubRobo's and the hexapod's first crawl cycles, flat
+and rough, solved cold by the SQP itself at IPOPT's optimum; the dual-arm step by the SQP
+at IPOPT's optimum."""
 import warnings
 
 import numpy as np

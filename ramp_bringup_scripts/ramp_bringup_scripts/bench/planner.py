@@ -1,6 +1,6 @@
 """Planner benchmarks: LRST (IPOPT and lrst_sqp's SQP, exact derivatives) against the lab's
-published approach (derivative-free BOBYQA from NLopt, xtol_rel 1e-4, maxeval 1000, over the same
-sampled cost with finite-differenced joint velocities and momentum), cold and from a warm
+published approach (derivative-free BOBYQA from NLopt, xtol_rel 1e-4, maxeval 1000, over the
+same sampled cost with finite-differenced joint velocities and momentum), cold and from a warm
 start (the previous cycle's optimum: lrst_sqp's SQP, BOBYQA from the same point); LRST's two
 solvers side by side, swing by swing; one MD tick; a whole crawl-gait cycle, cold and warm.
 
