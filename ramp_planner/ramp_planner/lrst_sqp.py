@@ -151,6 +151,20 @@ _LIN, _ANG, _ZMAX = int(Kind.LIN), int(Kind.ANG), int(Kind.ZMAX)  # plain ints: 
 assert (_LIN, _ANG) == (0, 1)  # the momentum rows are the kinds <= _ANG (_multipliers)
 
 
+class QpStep(NamedTuple):
+    """One QP's answer (SqpProblem._qp_step): the step; the multipliers of its rows, the
+    samples' then the 4 height rows'; the number of samples; the Hessian; the rows'
+    gradients (rows x 11) and which of them are posed (a gradient that has not vanished:
+    DEGENERATE)."""
+
+    d: np.ndarray
+    lam: np.ndarray
+    samples: int
+    hessian: np.ndarray
+    rows: np.ndarray
+    posed: np.ndarray
+
+
 @dataclass
 class SqpSolve:
     """One SQP solve: x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean); success if it converged
@@ -419,9 +433,10 @@ class SqpProblem:
                     samples = np.unique(cols)
                     step_qp = self._qp_step(x, samples, cols, rk, lam_lin, lam_ang, lam_z,
                                             gf, lbx, ubx, multipliers.hessian, "certificate")
-                    if not isinstance(step_qp, str) and _still(step_qp[0]):
-                        _, lam_a, k, hess, _ = step_qp
-                        return converged(it, k, self._multipliers(lam_a, cols, rk), hess,
+                    if not isinstance(step_qp, str) and _still(step_qp.d):
+                        return converged(it, step_qp.samples,
+                                         self._multipliers(step_qp.lam, cols, rk),
+                                         step_qp.hessian,
                                          "converged (certified on its active rows)")
             ws.args[0][:], ws.args[1][:] = ev.res[0], x
             ws()
@@ -431,15 +446,13 @@ class SqpProblem:
                                     used=used)
             if isinstance(step_qp, str):
                 return SqpSolve(x, False, step_qp, it + 1, time.perf_counter() - tic)
-            d, lam_a, k, hess, a_rows = step_qp
+            d, lam_a, k, hess = step_qp.d, step_qp.lam, step_qp.samples, step_qp.hessian
             lam_lin, lam_ang, lam_z = self._multipliers(lam_a, cols, rk)
             # The l1 merit's penalty: above every row's multiplier, lowered (halfway, as
             # Powell's) when they are. A row whose gradient has vanished (z(s*) >= z_k with s*
             # on sample k's time at the peak: LICQ fails) has an arbitrary multiplier, which
             # grows without bound as it converges: it sets no penalty.
-            norms = np.linalg.norm(a_rows, axis=1)
-            lam_rows = np.where(norms >= DEGENERATE * np.median(norms),
-                                np.abs(lam_a[:rk.size + 4]), 0.0)
+            lam_rows = np.where(step_qp.posed, np.abs(lam_a), 0.0)
             need = 1.1 * max(float(lam_rows.max()), 1e-3)
             if need < mu:
                 merits.clear()  # the nonmonotone reference was another merit's
@@ -460,7 +473,7 @@ class SqpProblem:
                         <= reference + 1e-4 * step * slope) or step < 1e-3:
                     break
                 if ok and step == 1.0:  # the full step refused: corrected, then shorter
-                    corrected = self._second_order(trial, lam_a, a_rows, cols, rk)
+                    corrected = self._second_order(trial, step_qp, cols, rk)
                     if corrected is not None and evaluate(corrected) and (
                             float(gf @ corrected) + mu * float(violation[0])
                             <= reference + 1e-4 * slope):
@@ -497,7 +510,8 @@ class SqpProblem:
                  damping: float = 0.0, used: set | None = None):
         """The QP's step from x (the last evaluated point) over the rows of kinds ``rk`` at
         ``cols`` (of ``samples``, sorted) and the 4 height rows: (d, the rows' multipliers
-        then the height rows', the number of samples, the Hessian), or why there is none.
+        then the height rows', the number of samples, the Hessian: a QpStep), or why there
+        is none.
         The Hessian: ``hess``, else _hessian's at the multipliers and ``damping``.
         ``memory``: whose qpOASES memory the QP is solved in. The working set's first QP of
         a solve (``used``: the memories the solve has used) hot-starts from another solve's
@@ -546,20 +560,21 @@ class SqpProblem:
         d = res[0].copy()
         if qp.failed or not np.isfinite(d).all():
             return f"QP failed (return code {qp.buffer.ret()})"
-        return d, res[2].copy(), k, hess, a[:m + 4].copy()
+        rows = a[:m + 4].copy()
+        norms = np.linalg.norm(rows, axis=1)
+        return QpStep(d, res[2][:m + 4].copy(), k, hess, rows,
+                      norms >= DEGENERATE * np.median(norms))
 
-    def _second_order(self, trial, lam_a, a_rows, cols, rk) -> np.ndarray | None:
+    def _second_order(self, trial, step: QpStep, cols, rk) -> np.ndarray | None:
         """A refused full step's second-order correction (Nocedal and Wright, 18.3): the
         trial (the last evaluated point) moved by the least-norm step that zeroes its
-        values of the QP's active rows, linearised at x."""
-        n1, m = self.n + 1, rk.size
-        values = np.concatenate((self.evaluate.res[0].reshape(n1, 12)[cols, rk],
+        values of the QP's active, posed rows, linearised at x."""
+        values = np.concatenate((self.evaluate.res[0].reshape(self.n + 1, 12)[cols, rk],
                                  self.evaluate.res[1]))
-        norms = np.linalg.norm(a_rows, axis=1)
-        active = np.flatnonzero((lam_a[:m + 4] != 0) & (norms >= DEGENERATE * np.median(norms)))
+        active = np.flatnonzero((step.lam != 0) & step.posed)
         if not active.size:
             return None
-        a = a_rows[active]
+        a = step.rows[active]
         try:
             return trial - a.T @ np.linalg.solve(a @ a.T, values[active])
         except np.linalg.LinAlgError:  # (dependent active rows)
