@@ -274,3 +274,19 @@ def test_a_warm_start_is_certified_only_where_it_is_the_optimum(hubrobo, monkeyp
                            atol=1e-6)
         assert np.allclose(again.warm.epigraph[:2], (s_lin, s_ang), rtol=1e-6, atol=0)
         assert again.cost == pytest.approx(cold.cost, rel=1e-9)
+
+
+def test_ipopt_alone_solves_from_the_labs_guess_whatever_the_warm_start(hubrobo):
+    """LrstSolver.IPOPT is the verification path: a warm start given with it is not tried by
+    the SQP (the solve is IPOPT's, from the lab's guess: its iterations are those of a cold
+    IPOPT solve), and its optimum is the SQP path's."""
+    q, limb, start, goal, gait = next(_gait_swings(hubrobo))
+    swing = (hubrobo, q, limb, goal, gait.step_height, gait.curve_period)
+    sqp = lrst.lrst_swing(*swing, start=start)
+    cold = lrst.lrst_swing(*swing, start=start, solver=lrst.LrstSolver.IPOPT)
+    warm = lrst.lrst_swing(*swing, start=start, solver=lrst.LrstSolver.IPOPT, warm=sqp.warm)
+    assert (sqp.solver, cold.solver, warm.solver) == ("sqp", "ipopt", "ipopt")
+    assert warm.iterations == cold.iterations > 1
+    assert warm.cost == pytest.approx(sqp.cost, rel=1e-4)
+    with pytest.raises(ValueError, match="lrst_solver must be one of sqp, ipopt, got 'bobyqa'"):
+        lrst.check_lrst_solver("bobyqa")

@@ -123,6 +123,19 @@ def test_the_full_reading_of_eq_8_leaves_a_fraction_of_the_base_still_swing_mome
         planning.plan_single_step(dual_arm, swing_coupling="half")
 
 
+def test_a_plan_says_which_solver_solved_each_swing(dual_arm, dual_plans):
+    """The SQP by default; IPOPT alone when asked (lrst_solver), at the same optimum; a bad
+    solver name is refused before planning."""
+    assert [s.lrst_solver for s in dual_plans[("ramp", 0.0)].diagnostics.swings] == ["sqp"]
+    ipopt = planning.plan_single_step(dual_arm, method="ramp", alpha=0.0, lrst_solver="ipopt")
+    (swing,) = ipopt.diagnostics.swings
+    assert swing.lrst_solver == "ipopt" and swing.lrst_success
+    assert swing.lrst_cost == pytest.approx(
+        dual_plans[("ramp", 0.0)].diagnostics.swings[0].lrst_cost, rel=1e-4)
+    with pytest.raises(ValueError, match="lrst_solver must be one of"):
+        planning.plan_single_step(dual_arm, lrst_solver="bobyqa")
+
+
 def test_lrst_plan_reacts_less_than_the_baseline(dual_plans):
     bl = dual_plans[("bl", 0.0)].diagnostics.swings[0].max_dl_lin
     lrst = dual_plans[("ramp", 0.0)].diagnostics.swings[0]

@@ -208,6 +208,7 @@ def test_the_diagnostic_says_what_the_planning_waits_for(probe, tmp_path, hubrob
     ('terrain:="{kind: moon}"', "terrain kind must be flat, asteroid"),  # YAML in a string
     ("terrain_source:=lidar", "terrain_source must be one of parameter, topic"),
     ("swing_coupling:=half", "swing_coupling must be one of alpha, full"),
+    ("lrst_solver:=bobyqa", "lrst_solver must be one of sqp, ipopt"),
 ])
 def test_bad_parameters_stop_the_planner_with_a_message(tmp_path, param, message):
     import subprocess
@@ -396,6 +397,7 @@ def test_tunable_parameters_act_from_the_next_phase_and_fixed_ones_are_refused(h
     from rclpy.parameter import Parameter
 
     from ramp_planner.distribution import SwingCoupling
+    from ramp_planner.lrst import LrstSolver
     from ramp_planner.planner_node import Planner
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -404,26 +406,30 @@ def test_tunable_parameters_act_from_the_next_phase_and_fixed_ones_are_refused(h
         results = node.set_parameters([
             Parameter("alpha", value=0.8), Parameter("method", value="ramp_qp"),
             Parameter("w_force", value=2.0), Parameter("safety_fraction", value=0.5),
-            Parameter("swing_coupling", value="full")])
+            Parameter("swing_coupling", value="full"), Parameter("lrst_solver", value="ipopt")])
         assert all(r.successful for r in results), [r.reason for r in results]
         assert node.schedule.settings.weights.lin == 2.0
         assert node.schedule.settings.swing_coupling is SwingCoupling.FULL
+        assert node.schedule.settings.lrst_solver is LrstSolver.IPOPT
         assert node.executive.tunables.monitor.safety_fraction == 0.5
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             phase = node.schedule.plan_next(hubrobo.stance_q(), 0.0)
         assert (phase.plan.method, phase.plan.alpha) == ("ramp_qp", 0.8)
+        assert [s.lrst_solver for s in phase.plan.diagnostics.swings] == ["ipopt"]
         for param, reason in ((Parameter("method", value="fast"), "method must be one of"),
                               (Parameter("swing_coupling", value="half"),
                                "swing_coupling must be one of"),
+                              (Parameter("lrst_solver", value="bobyqa"),
+                               "lrst_solver must be one of"),
                               (Parameter("alpha", value=1.5), "out of range"),
                               (Parameter("robot", value="dual_arm"), "read-only"),
                               (Parameter("stride", value=0.1), "read-only")):
             (res,) = node.set_parameters([param])
             assert not res.successful and reason in res.reason
         cfg = node.schedule.settings
-        assert (cfg.method, cfg.alpha, cfg.swing_coupling) == ("ramp_qp", 0.8,
-                                                               SwingCoupling.FULL)
+        assert (cfg.method, cfg.alpha, cfg.swing_coupling, cfg.lrst_solver) == (
+            "ramp_qp", 0.8, SwingCoupling.FULL, LrstSolver.IPOPT)
         assert node.get_parameter("stride").value == 0.08
     finally:
         node.stop()

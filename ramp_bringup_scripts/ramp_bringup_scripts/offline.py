@@ -38,18 +38,21 @@ def sim_params(robot, scenario):
 def plan_scenario(robot, scenario, cycles: int = 1, swing_coupling: str | None = None):
     """The scenario's plan, as its planner node would make it phase by phase;
     ``swing_coupling`` None: the scenario's (its planner's ``swing_coupling``, else the
-    lab's reading)."""
+    lab's reading). LRST's solver is the scenario's planner's ``lrst_solver`` (the node's
+    default, sqp)."""
     from ramp_planner.gait import gait_for
     from ramp_planner.plan import plan_crawl, plan_single_step
     from ramp_planner.gait import CrawlGait
     gait = gait_for(robot, scenario.planner)
     if swing_coupling is None:
         swing_coupling = scenario.planner.get("swing_coupling", "alpha")
+    solver = scenario.planner.get("lrst_solver", "sqp")
     if isinstance(gait, CrawlGait):
         return plan_crawl(robot, gait, scenario.method, scenario.alpha, cycles=cycles,
-                          swing_coupling=swing_coupling, terrain=scenario_terrain(scenario))
+                          swing_coupling=swing_coupling, terrain=scenario_terrain(scenario),
+                          lrst_solver=solver)
     return plan_single_step(robot, gait, scenario.method, scenario.alpha,
-                            swing_coupling=swing_coupling)
+                            swing_coupling=swing_coupling, lrst_solver=solver)
 
 
 def execute(robot, plan, sim_params, settle: float = 0.5, terrain=None) -> dict:

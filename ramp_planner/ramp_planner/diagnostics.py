@@ -57,6 +57,7 @@ class SwingReport:
     lrst_success: bool | None = None
     lrst_solve_s: float | None = None
     lrst_cost: float | None = None
+    lrst_solver: str | None = None  # lrst.LrstResult.solver: "sqp", "ipopt" or "baseline"
     max_dl_lin: float | None = None
     max_dl_ang: float | None = None
 

@@ -25,9 +25,9 @@ leaves out the joint-limit, reach and floor rows; they are checked at every samp
 its solve, with the full problem's bounds, and the full problem is solved only if one breaks
 (LrstProblem). The per-sample function and its Jacobian run as compiled C (compiled.py) when
 a C compiler is available. ``solver=LrstSolver.SQP`` (the default) tries lrst_sqp's SQP
-first, IPOPT only where it fails; ``LrstSolver.IPOPT`` solves by IPOPT alone. A warm start
-(LrstWarmStart: the limb's last optimum, re-expressed for the new swing's ends) is solved by
-the SQP, with the cold path behind it.
+first, IPOPT only where it fails; ``LrstSolver.IPOPT`` solves by IPOPT alone, from the lab's
+guess. On the SQP path a warm start (LrstWarmStart: the limb's last optimum, re-expressed
+for the new swing's ends) is solved first, with the cold path behind it.
 """
 from __future__ import annotations
 
@@ -79,6 +79,15 @@ class LrstSolver(str, Enum):
 
     SQP = "sqp"
     IPOPT = "ipopt"
+
+
+def check_lrst_solver(value) -> LrstSolver:
+    """``value`` as an LrstSolver, else a ValueError naming the choices."""
+    try:
+        return LrstSolver(value)
+    except ValueError:
+        raise ValueError(f"lrst_solver must be one of "
+                         f"{', '.join(s.value for s in LrstSolver)}, got {value!r}") from None
 
 
 @dataclass(frozen=True)
@@ -293,8 +302,9 @@ class LrstProblem:
         """(a3, a4, stats, wall time) from the lab's initial guess. ``solver`` SQP: the SQP
         (stats: {"success", "return_status", "iter_count", "solver": "sqp"}), and IPOPT
         only where it fails; IPOPT: the relaxed problem, and the full one only if the relaxed
-        optimum breaks an omitted row (stats: IPOPT's, with "solver": "ipopt"). ``warm``:
-        first the SQP from it, then ``solver``'s path from the lab's guess if the SQP fails.
+        optimum breaks an omitted row (stats: IPOPT's, with "solver": "ipopt"). ``warm``
+        (the SQP path's alone; IPOPT starts from the lab's guess): first the SQP from it,
+        then the cold path if the SQP fails.
         stats["x"] is the whole solution (LrstWarmStart.of)."""
         p = self.params(start, goal, height, period, q, weights, floor)
         a3, a4 = bezier.lrst_initial_guess(start, goal, height, self.normal)
@@ -323,6 +333,9 @@ class LrstProblem:
         # The starts are set up before the clock starts, as the parameters are (the bench
         # times BOBYQA from the same points): a cold solve's for certain, a warm one's
         # re-expressed for this start and goal.
+        sqp = LrstSolver(solver) is LrstSolver.SQP
+        if not sqp:
+            warm = None  # IPOPT alone: the verification path
         if warm is None:
             cold_start()
         planar = self.robot.root != "free_flyer"
@@ -332,7 +345,7 @@ class LrstProblem:
             if planar:  # the ends' angle, fixed (as the cold start has it)
                 x_warm[[2, 5]] = x0[[2, 5]]
             starts.append(("warm", x_warm))
-        if LrstSolver(solver) is LrstSolver.SQP:
+        if sqp:
             starts.append(("cold", None))
         # the SQP's parameters from this problem's (params' layout): start, goal, T, R_b,
         # p_b, rest, without recomputing the base pose and the rest's mass moment
@@ -434,7 +447,7 @@ def lrst_swing(robot: Robot, q: np.ndarray, limb: str, goal, height: float, peri
     fallback is raised until it clears.
 
     ``solver`` solves from the lab's initial guess (LrstProblem.solve); ``warm`` (this limb's
-    last LrstResult.warm) is tried first, by the SQP."""
+    last LrstResult.warm) is tried first on the SQP path, by the SQP."""
     robot.limb(limb)
     q = robot.check_configuration(q)
     if start is None:

@@ -48,6 +48,9 @@ PARAMETERS = (
     text_param("swing_coupling", "alpha", "the reading of Eq. (8) that method ramp plans "
                "with: alpha (the lab's: H_b' = H_b - alpha H_bm,sw J_sw^+ J_b,sw) | full "
                "(H_b' = H_b - H_bm,sw J_sw^+ J_b,sw)", read_only=False),
+    text_param("lrst_solver", "sqp", "who solves LRST: sqp (the SQP over the near-active "
+               "samples, IPOPT where it fails) | ipopt (IPOPT alone: the verification path)",
+               read_only=False),
     float_param("holding_force", 0.0, 0.0, 1e4,
                 "the grippers' holding force, N; 0: each gripper's, from the robot description"),
     float_param("safety_fraction", 0.7, 0.05, 1.0,

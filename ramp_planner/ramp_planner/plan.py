@@ -36,7 +36,8 @@ from .footholds import FootholdError, find_foothold
 from .ground import follow_ground, stance_on
 from .clearance import clear_baseline
 from .limbs_ik import limbs_ik_world
-from .lrst import LrstWeights, check_footholds, lrst_swing, n_samples
+from .lrst import (LrstSolver, LrstWeights, check_footholds, check_lrst_solver, lrst_swing,
+                   n_samples)
 from .robots import Robot
 from .swing import baseline_swing
 from .terrain import Flat
@@ -151,14 +152,16 @@ class PhasePlanner:
                  singular_threshold: float, manipulability_floor: float, terrain=None,
                  foothold_search: float = FOOTHOLD_SEARCH_M,
                  swing_coupling=distribution.SwingCoupling.ALPHA,
-                 warm_starts: dict | None = None):
+                 warm_starts: dict | None = None, lrst_solver=LrstSolver.SQP):
         """``terrain``: the ground of a legged robot (terrain.py; None: the plane z = 0);
         ``swing_coupling``: the reading of Eq. (8) that method "ramp" plans with
-        (distribution.SwingCoupling); ``warm_starts``: {limb: lrst.LrstWarmStart}, each
+        (distribution.SwingCoupling); ``lrst_solver``: LRST's (lrst.LrstSolver: the SQP,
+        or IPOPT alone, the verification path); ``warm_starts``: {limb: lrst.LrstWarmStart}, each
         limb's last LRST optimum, read and updated (share one dict across the phases of a
         gait: each swing then starts from the limb's last, lrst.lrst_swing's ``warm``)."""
         check_method(method)
         self.swing_coupling = distribution.check_swing_coupling(swing_coupling)
+        self.lrst_solver = check_lrst_solver(lrst_solver)
         self.warm_starts = {} if warm_starts is None else warm_starts
         self.alpha = distribution.check_alpha(alpha)
         if not (np.isfinite(dt) and 0 < dt <= 0.1):
@@ -402,7 +405,7 @@ class PhasePlanner:
                         warnings.simplefilter("always")
                         res = lrst_swing(robot, self.q, limb, goal, height, curve_period,
                                          self.weights, start=start, terrain=terrain,
-                                         clearance=clearance,
+                                         clearance=clearance, solver=self.lrst_solver,
                                          warm=self.warm_starts.get(limb))
                 except kinematics.IKError as exc:  # no admissible swing from here: a goal
                     # the lift's base motion put out of the limits, or neither LRST nor
@@ -417,6 +420,7 @@ class PhasePlanner:
                         self.warm_starts[limb] = res.warm
                     info.lrst_status, info.lrst_success = res.status, res.success
                     info.lrst_solve_s, info.lrst_cost = res.solve_time_s, res.cost
+                    info.lrst_solver = res.solver
             if sw is not None:
                 info.t_swing = self.t
                 ok = self._follow(limb, sw, curve_period)
@@ -492,7 +496,7 @@ def plan_crawl(robot: Robot, gait: CrawlGait = CrawlGait(), method: str = "ramp"
                weights: LrstWeights = LrstWeights(), singular_threshold: float | None = None,
                manipulability_floor: float = 0.0, terrain=None,
                swing_coupling=distribution.SwingCoupling.ALPHA,
-               warm_starts: dict | None = None) -> Plan:
+               warm_starts: dict | None = None, lrst_solver=LrstSolver.SQP) -> Plan:
     """``cycles`` cycles of the crawl gait from q0 (default: the stance, on ``terrain`` if
     one is given: ground.stance_on), method "bl" | "ramp" | "ramp_qp" at alpha; each base
     move follows the ground under the grippers (ground.follow_ground). ``warm_starts``: the
@@ -506,7 +510,7 @@ def plan_crawl(robot: Robot, gait: CrawlGait = CrawlGait(), method: str = "ramp"
         q0 = stance_on(robot, terrain)
     p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold,
                      manipulability_floor, terrain, swing_coupling=swing_coupling,
-                     warm_starts=warm_starts)
+                     warm_starts=warm_starts, lrst_solver=lrst_solver)
     d = unit_direction(gait.direction)
     contacts0 = np.array(list(p.contacts.values()))
     ok, k = True, 0
@@ -532,11 +536,13 @@ def plan_single_step(robot: Robot, step: SingleStep = SingleStep(), method: str 
                      alpha: float = 0.5, dt: float = 0.01, q0=None,
                      weights: LrstWeights = LrstWeights(), singular_threshold: float | None = None,
                      manipulability_floor: float = 0.0,
-                     swing_coupling=distribution.SwingCoupling.ALPHA) -> Plan:
+                     swing_coupling=distribution.SwingCoupling.ALPHA,
+                     lrst_solver=LrstSolver.SQP) -> Plan:
     """The dual-arm single step: one swing of ``step.limb``, the other limb bolted."""
     step.validate(robot.limbs)
     p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold,
-                     manipulability_floor, swing_coupling=swing_coupling)
+                     manipulability_floor, swing_coupling=swing_coupling,
+                     lrst_solver=lrst_solver)
     d = unit_direction(step.direction)
     p.leg_phase(step.limb, step.stride * d, step.step_height, 0.0, 0.0, step.curve_period,
                 step.grip_time)

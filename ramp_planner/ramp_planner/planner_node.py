@@ -38,7 +38,7 @@ from .execution import (HOLD_S, Event, Executive, Hold, Level, Log, Motion, Tuna
                         handshake_for)
 from .gait import gait_for, goal_distance
 from .ground import surface_for, terrain_parameter
-from .lrst import LrstWeights
+from .lrst import LrstWeights, check_lrst_solver
 from .measurements import BasePose, JointSample, Measurements
 from .distribution import check_swing_coupling
 from .methods import check_method
@@ -68,6 +68,7 @@ class Planner(Node):
         declare(self, for_robot(self.robot.description))
         method = check_method(get("method"))
         check_swing_coupling(get("swing_coupling"))
+        check_lrst_solver(get("lrst_solver"))
         handshake = handshake_for(get("grip_time"), get("rate"))
         self.limbs = self.robot.limb_names
         source = get("terrain_source")
@@ -131,7 +132,7 @@ class Planner(Node):
         self.planning.start()
         self.get_logger().info(
             f"{self.robot.name}: method {method}, alpha {get('alpha'):g}, loop {get('rate'):g} Hz, "
-            f"swing coupling {get('swing_coupling')}, limbs {', '.join(self.limbs)}, "
+            f"swing coupling {get('swing_coupling')}, LRST by {get('lrst_solver')}, limbs {', '.join(self.limbs)}, "
             f"{'simulation' if self.use_sim_time else 'wall'} time; it waits for joint_states, "
             f"odom, every gripper state and {self.wait_for[0]} trajectory and "
             f"{self.wait_for[1]} event subscriber(s)")
@@ -152,11 +153,13 @@ class Planner(Node):
         self.schedule.settings = PlanSettings(
             get("method"), get("alpha"),
             LrstWeights(get("w_force"), get("w_moment"), get("w_hmax"), get("w_hmean")),
-            get("manipulability_floor"), check_swing_coupling(get("swing_coupling")))
+            get("manipulability_floor"), check_swing_coupling(get("swing_coupling")),
+            check_lrst_solver(get("lrst_solver")))
         self.executive.set_tunables(self._tunables())
 
     def _check_parameters(self, params) -> SetParametersResult:
-        checks = {"method": check_method, "swing_coupling": check_swing_coupling}
+        checks = {"method": check_method, "swing_coupling": check_swing_coupling,
+                  "lrst_solver": check_lrst_solver}
         for p in params:
             if p.name in checks:
                 try:

@@ -23,7 +23,7 @@ from . import kinematics
 from .commands import GripperCommand
 from .gait import CrawlGait, SingleStep, unit_direction
 from .limbs_ik import limbs_ik
-from .lrst import LrstWeights, lrst_problem, n_samples
+from .lrst import LrstSolver, LrstWeights, lrst_problem, n_samples
 from .md_compiled import md_tick_compiled
 from .diagnostics import PlanVerdict, state_map
 from .distribution import SwingCoupling
@@ -44,6 +44,7 @@ class PlanSettings:
     floor: float = 0.0  # ramp_qp's manipulability floor
     # the reading of Eq. (8) that method "ramp" plans with (distribution.SwingCoupling)
     swing_coupling: SwingCoupling = SwingCoupling.ALPHA
+    lrst_solver: LrstSolver = LrstSolver.SQP  # LRST's: the SQP, or IPOPT alone
 
 
 DT = 0.01  # s, the plans' step: standstills (grip_time) are whole numbers of it
@@ -161,7 +162,8 @@ class Schedule:
         cfg = self.settings  # read once: a caller may swap it (tuning) while this plans
         planner = PhasePlanner(self.robot, cfg.method, cfg.alpha, self.dt, q_start,
                                cfg.weights, self.singular_threshold, cfg.floor, self.terrain,
-                               swing_coupling=cfg.swing_coupling, warm_starts=self.warm_starts)
+                               swing_coupling=cfg.swing_coupling, warm_starts=self.warm_starts,
+                               lrst_solver=cfg.lrst_solver)
         g = self.gait
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
