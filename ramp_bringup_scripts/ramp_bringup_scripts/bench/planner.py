@@ -164,7 +164,7 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
     x_bob, evals, t_bob, t_bob_wall = run.x, run.evaluations, run.seconds, run.wall_s
     t_eval, t_callback = run.eval_s, run.callback_s
 
-    ipopt = lrst.LrstSolver.IPOPT  # lrst_speedup_vs_bobyqa is IPOPT's; the SQP's is below
+    ipopt = lrst.LrstSolver.IPOPT  # IPOPT alone here; the default path's (SQP) is below
     lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start,
                     solver=ipopt)  # warm cache
     times, res = [], None
@@ -213,9 +213,9 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
           f"most {t_bob / t_jac:.1f}x faster than BOBYQA")
     t_floor, floor_iters = ipopt_floor_s()
     print(f"  IPOPT's floor: a 2-variable quadratic, LRST's options, {floor_iters} iterations, "
-          f"{t_floor * 1e3:.2f} ms; a speedup of 20 needs LRST in {t_bob / 20 * 1e3:.2f} ms, "
+          f"{t_floor * 1e3:.2f} ms; a speedup of 2 needs LRST in {t_bob / 2 * 1e3:.2f} ms, "
           f"and no IPOPT solve can beat {t_bob / t_floor:.1f}x")
-    return t_bob / t_lrst, s_ours["cost"] / s_bob["cost"], t_bob / t_floor, t_bob
+    return t_bob / t_lrst, s_bob["cost"], t_bob / t_floor, run
 
 
 # BOBYQA's initial trust radius from a warm start: a millimetre, the order by which a
@@ -298,11 +298,11 @@ def _median_solve(robot, q, limb, goal, height, period, start, solver, terrain=N
     return statistics.median(r.solve_time_s for r in results), results[-1]
 
 
-def sqp_vs_ipopt(hub, gait) -> tuple[float, float]:
+def sqp_vs_ipopt(hub, gait) -> tuple[float, lrst.LrstResult, float]:
     """LRST's two solvers side by side, swing by swing: each HubRobo leg's first swing of
-    the crawl from the stance, and the dual-arm step. The median time of the SQP path on
-    the bench's swing (HubRobo lh) and the fraction of the swings on which the SQP
-    converged (elsewhere the path ends with IPOPT's answer)."""
+    the crawl from the stance, and the dual-arm step. The median time of the SQP path (the
+    default) on the bench's swing (HubRobo lh) and its result, and the fraction of the
+    swings on which the SQP converged (elsewhere the path ends with IPOPT's answer)."""
     cases = []
     q = hub.stance_q()
     for limb in hub.limb_names:
@@ -324,11 +324,11 @@ def sqp_vs_ipopt(hub, gait) -> tuple[float, float]:
         t_s, r_s = _median_solve(robot, q, limb, goal, height, period, start,
                                  lrst.LrstSolver.SQP, terrain, clearance)
         converged += r_s.solver == "sqp"
-        first = t_s if first is None else first
+        first = (t_s, r_s) if first is None else first
         print(f"  {name:15s} IPOPT {t_i * 1e3:6.1f} ms {r_i.iterations:3d} it cost "
               f"{r_i.cost:.6f} | SQP path {t_s * 1e3:6.1f} ms {r_s.iterations:3d} it cost "
               f"{r_s.cost:.6f} ({r_s.solver}: {r_s.status})")
-    return first, converged / len(cases)
+    return (*first, converged / len(cases))
 
 
 def md_tick_us(robot, n=3000):
@@ -353,9 +353,16 @@ def run() -> dict:
     start = kinematics.gripper_tasks(hub, q)["lh"] + gait.lift * hub.surface_normal
     goal = start + gait.stride * np.array(gait.direction)
     print("LRST vs BOBYQA (the gait's first swing, HubRobo lh):")
-    speedup, ratio, bound, t_bob = bobyqa_vs_lrst(hub, q, "lh", start, goal, gait.step_height,
-                                                  gait.curve_period, lrst.LrstWeights())
-    t_sqp, sqp_converged = sqp_vs_ipopt(hub, gait)
+    ipopt_speedup, bob_cost, bound, bob = bobyqa_vs_lrst(
+        hub, q, "lh", start, goal, gait.step_height, gait.curve_period, lrst.LrstWeights())
+    t_sqp, sqp, sqp_converged = sqp_vs_ipopt(hub, gait)
+    per_iteration = t_sqp / max(sqp.iterations, 1)
+    print(f"LRST's default path (the SQP) on the bench's swing, cold: {sqp.iterations} "
+          f"iterations, {t_sqp * 1e3:.1f} ms, {per_iteration * 1e3:.2f} ms an iteration = "
+          f"{per_iteration / bob.eval_s:.0f} BOBYQA evaluations; BOBYQA took "
+          f"{bob.evaluations} ({bob.seconds * 1e3:.1f} ms): twice its speed leaves "
+          f"{bob.seconds / 2 / per_iteration:.1f} iterations at this cost; cost "
+          f"{sqp.cost:.5f} against BOBYQA's {bob_cost:.5f}")
     (warm_first, _), (warm_speedup, warm_in_planner) = warm_vs_bobyqa(hub, gait,
                                                                       lrst.LrstWeights())
     tick = md_tick_us(hub)
@@ -399,9 +406,10 @@ def run() -> dict:
     print(f"crawl cycle on the rough asteroid ({rough.source}): median "
           f"{rough_cycle * 1e3:.0f} ms of {', '.join(f'{c * 1e3:.0f}' for c in rough_cycles)}"
           f", {rough_cycle / cycle:.2f} x the flat one; verdict {pr.diagnostics.verdict}")
-    return {"lrst_speedup_vs_bobyqa": speedup, "lrst_cost_ratio_vs_bobyqa": ratio,
-            "lrst_speedup_bound_ipopt": bound,
-            "lrst_sqp_speedup_vs_bobyqa": t_bob / t_sqp, "lrst_sqp_converged": sqp_converged,
+    return {"lrst_speedup_vs_bobyqa": bob.seconds / t_sqp,
+            "lrst_cost_ratio_vs_bobyqa": sqp.cost / bob_cost,
+            "lrst_ipopt_speedup_vs_bobyqa": ipopt_speedup, "lrst_speedup_bound_ipopt": bound,
+            "lrst_sqp_converged": sqp_converged,
             "lrst_warm_speedup_vs_bobyqa": warm_speedup,
             "lrst_warm_speedup_vs_bobyqa_in_planner": warm_in_planner,
             "lrst_warm_speedup_vs_bobyqa_cycle2": warm_first,
