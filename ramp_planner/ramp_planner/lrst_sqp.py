@@ -561,9 +561,10 @@ class SqpProblem:
         if qp.failed or not np.isfinite(d).all():
             return f"QP failed (return code {qp.buffer.ret()})"
         rows = a[:m + 4].copy()
-        norms = np.linalg.norm(rows, axis=1)
-        return QpStep(d, res[2][:m + 4].copy(), k, hess, rows,
-                      norms >= DEGENERATE * np.median(norms))
+        norms = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+        # (the middle of the sorted norms: np.median's own bookkeeping costs 25 us)
+        middle = float(np.partition(norms, norms.size // 2)[norms.size // 2])
+        return QpStep(d, res[2][:m + 4].copy(), k, hess, rows, norms >= DEGENERATE * middle)
 
     def _second_order(self, trial, step: QpStep, cols, rk) -> np.ndarray | None:
         """A refused full step's second-order correction (Nocedal and Wright, 18.3): the
@@ -603,11 +604,13 @@ class SqpProblem:
         total = np.zeros((6, 6))
         for first in range(0, hot.size, c):
             chunk = hot[first:first + c]
-            for direction in f.args[1].reshape(7, c, 24):
-                _pad(direction, self.basis_slots[chunk])
-            for arg, lam in ((f.args[3], lam_lin), (f.args[4], lam_ang)):
-                for direction in arg.reshape(7, c):
-                    _pad(direction, lam[chunk], 0.0)  # padding slots weigh nothing
+            # the first direction's slots, then the same samples for the other six
+            for arg, values, padding in ((f.args[1].reshape(7, c, 24), self.basis_slots[chunk],
+                                          None),
+                                         (f.args[3].reshape(7, c), lam_lin[chunk], 0.0),
+                                         (f.args[4].reshape(7, c), lam_ang[chunk], 0.0)):
+                _pad(arg[0], values, padding)  # padding slots weigh nothing
+                arg[1:] = arg[0]
             grads = f()[0].reshape(7, c, 6).sum(1)
             total += (grads[1:] - grads[0]).T / FD_STEP
         return (0.5 * (total + total.T)).reshape(-1)
