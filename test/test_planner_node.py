@@ -103,7 +103,8 @@ def test_planner_and_sim_bridge_complete_a_crawl_cycle(probe, tmp_path, hubrobo)
     assert [(e["what"], e["limb"]) for e in starts] == [
         (k, limb if k == "leg" else None) for limb in ("lh", "rh", "lf", "rf")
         for k in ("leg", "base")]
-    assert all(e["lrst_solve_ms"] > 0 for e in starts if e["what"] == "leg")
+    assert all(e["lrst_solve_ms"] > 0 and e["lrst_solver"] == "sqp" and e["lrst_status"]
+               for e in starts if e["what"] == "leg")
     goal = next(e for e in probe.events if e["kind"] == "goal_reached")
     assert goal["distance_m"] == pytest.approx(0.08, abs=0.01)  # four base moves of 0.02 m
     # each base move ends at the nominal pose, level again however MD turned the base in the
@@ -417,6 +418,7 @@ def test_tunable_parameters_act_from_the_next_phase_and_fixed_ones_are_refused(h
             phase = node.schedule.plan_next(hubrobo.stance_q(), 0.0)
         assert (phase.plan.method, phase.plan.alpha) == ("ramp_qp", 0.8)
         assert [s.lrst_solver for s in phase.plan.diagnostics.swings] == ["ipopt"]
+        assert phase.lrst_solver == "ipopt" and "Solve_Succeeded" in phase.lrst_status
         for param, reason in ((Parameter("method", value="fast"), "method must be one of"),
                               (Parameter("swing_coupling", value="half"),
                                "swing_coupling must be one of"),

@@ -38,6 +38,9 @@ def test_phase_by_phase_equals_the_one_shot_plan(hubrobo, crawl_phases):
         (round(t, 6), limb, grasp) for t, limb, grasp in sorted(whole.gripper_commands)]
     legs = [p for p in crawl_phases if p.kind == "leg"]
     assert all(p.lrst_solve_ms is not None and p.lrst_solve_ms > 0 for p in legs)
+    assert all(p.lrst_solver == "sqp" and p.lrst_status.startswith("SQP converged")
+               for p in legs)
+    assert all(p.lrst_solver is None for p in crawl_phases if p.kind == "base")
     assert all(p.verdict == "ok" for p in crawl_phases)
 
 

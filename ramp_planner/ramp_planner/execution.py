@@ -367,10 +367,12 @@ class Executive:
         self._event(now, "phase_start", phase=phase.index, what=phase.kind, limb=phase.limb,
                     t0=round(phase.t0, 6), plan_ms=round(self.plan_times_ms[-1], 3),
                     lrst_solve_ms=None if lrst_ms is None else round(lrst_ms, 3),
+                    lrst_solver=phase.lrst_solver, lrst_status=phase.lrst_status,
                     alpha_applied=round(min(applied), 4) if applied else None)
         self._log(Level.INFO,
                   f"phase {phase.index} ({phase.name}) planned in {self.plan_times_ms[-1]:.0f} "
-                  f"ms" + ("" if lrst_ms is None else f", LRST {lrst_ms:.0f} ms")
+                  f"ms" + ("" if lrst_ms is None else
+                           f", LRST {lrst_ms:.0f} ms ({phase.lrst_status})")
                   + (f", alpha applied down to {min(applied):.2f}" if applied else "")
                   + f"; starts at t = {phase.t0:.2f} s, lasts {phase.duration:.2f} s")
         self.commands = sorted(self.commands + phase.commands)

@@ -132,7 +132,8 @@ class Planner(Node):
         self.planning.start()
         self.get_logger().info(
             f"{self.robot.name}: method {method}, alpha {get('alpha'):g}, loop {get('rate'):g} Hz, "
-            f"swing coupling {get('swing_coupling')}, LRST by {get('lrst_solver')}, limbs {', '.join(self.limbs)}, "
+            f"swing coupling {get('swing_coupling')}, LRST by {get('lrst_solver')}, "
+            f"limbs {', '.join(self.limbs)}, "
             f"{'simulation' if self.use_sim_time else 'wall'} time; it waits for joint_states, "
             f"odom, every gripper state and {self.wait_for[0]} trajectory and "
             f"{self.wait_for[1]} event subscriber(s)")

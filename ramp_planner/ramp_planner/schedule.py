@@ -12,6 +12,7 @@ joint_trajectory_controller does) never leaves the running phase's path.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -61,6 +62,9 @@ class Phase:
     plan: Plan
     lrst_solve_ms: float | None = None
     warnings: list[str] = field(default_factory=list)
+    # who solved its swing's LRST (lrst.LrstResult.solver: sqp, ipopt or baseline) and how
+    lrst_solver: str | None = None
+    lrst_status: str | None = None
 
     @property
     def duration(self) -> float:
@@ -91,8 +95,7 @@ class Phase:
         return [c._replace(t=self.t0 + c.t - t_start) for c in self.plan.gripper_commands]
 
     def shifted(self, t0: float) -> "Phase":
-        return Phase(self.index, self.kind, self.limb, t0, self.plan, self.lrst_solve_ms,
-                     self.warnings)
+        return dataclasses.replace(self, t0=t0)
 
 
 class Schedule:
@@ -178,9 +181,12 @@ class Schedule:
                 planner.base_phase(follow_ground(self.terrain, nominal, self.contacts0,
                                                  contacts), g.base_period)
             plan = planner.finish()
-        solve = next((s.lrst_solve_s for s in plan.diagnostics.swings), None)
+        swing = next(iter(plan.diagnostics.swings), None)
+        solve = None if swing is None else swing.lrst_solve_s
         phase = Phase(self.next_index, kind, limb if kind == "leg" else None, float(t0), plan,
-                      None if solve is None else 1e3 * solve, [str(w.message) for w in caught])
+                      None if solve is None else 1e3 * solve, [str(w.message) for w in caught],
+                      None if swing is None else swing.lrst_solver,
+                      None if swing is None else swing.lrst_status)
         self.next_index += 1
         return phase
 
