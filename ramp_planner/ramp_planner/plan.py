@@ -156,9 +156,10 @@ class PhasePlanner:
         """``terrain``: the ground of a legged robot (terrain.py; None: the plane z = 0);
         ``swing_coupling``: the reading of Eq. (8) that method "ramp" plans with
         (distribution.SwingCoupling); ``lrst_solver``: LRST's (lrst.LrstSolver: the SQP,
-        or IPOPT alone, the verification path); ``warm_starts``: {limb: lrst.LrstWarmStart}, each
-        limb's last LRST optimum, read and updated (share one dict across the phases of a
-        gait: each swing then starts from the limb's last, lrst.lrst_swing's ``warm``)."""
+        or IPOPT alone, the verification path); ``warm_starts``: {limb:
+        lrst.LrstWarmStart}, each limb's last LRST optimum, read and updated (share one
+        dict across the phases of a gait: each swing then starts from the limb's last,
+        lrst.lrst_swing's ``warm``)."""
         check_method(method)
         self.swing_coupling = distribution.check_swing_coupling(swing_coupling)
         self.lrst_solver = check_lrst_solver(lrst_solver)
