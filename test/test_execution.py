@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 from ramp_msgs_py.enums import GripperState
 
+from ramp_planner import kinematics
 from ramp_planner.commands import GripperCommand
 from ramp_planner.diagnostics import PlanVerdict
 from ramp_planner.execution import (GATE_EPS, Event, Executive, Hold, Level, Log, Mode, Motion,
@@ -429,6 +430,11 @@ def test_a_gait_the_robot_cannot_walk_holds_with_the_verdicts_event(rig, hubrobo
         "phase 0 (leg lh) is flagged unreachable: t = 0.00 s: swing goal of limb 'lh': "
         "hubrobo limb 'lh': target [0.26, 0.14, -0.1] is out of reach (distance 0.3084 m, "
         "reach 0.0360 to 0.2500 m)")
+    # and, for a program, the limb and the world point: lh's contact lifted, a stride on
+    lift = CrawlGait().lift * hubrobo.surface_normal
+    goal = kinematics.gripper_tasks(hubrobo, hubrobo.stance_q())["lh"] + lift + [0.4, 0, 0]
+    assert event.info["limb"] == "lh"
+    assert event.info["point"] == pytest.approx(goal.tolist(), abs=1e-6)
     assert not rig.of(Motion, out) and not rig.of(GripperCommand, out)
     assert rig.of(Hold, out) and rig.ex.mode is Mode.HOLDING and rig.ex.current is None
 

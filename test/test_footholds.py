@@ -57,6 +57,28 @@ def test_no_graspable_point_is_an_error_naming_the_limb_and_the_point():
         find_foothold(terrain, [0.1, 0.0], GRIPPER, UP, "lh", 0.02)
 
 
+def test_a_gait_step_onto_ungraspable_ground_is_a_verdict_naming_the_limb_and_the_point(
+        hubrobo):
+    """lh's goal in a band of ridges (the other feet on flat ground): the first phase is
+    flagged no_foothold before anything moves, its failure naming lh and the nominal
+    foothold (its contact a stride on, on the ground) for a program, as the planner's event
+    does."""
+    contact = kinematics.gripper_tasks(hubrobo, hubrobo.stance_q())["lh"]
+    goal = contact + [CrawlGait().stride, 0.0, 0.0]
+    band = (np.abs(goal[0] - contact[0]) / 2, goal[0])  # half a stride either side of it
+    terrain = field(lambda x, y: np.where((np.abs(x - band[1]) < band[0]) & (y > 0),
+                                          0.02 * np.sin(x / 0.004), 0.0))
+    schedule = Schedule(hubrobo, CrawlGait(), "bl", 0.5, goal_distance=0.02, terrain=terrain)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        phase = schedule.plan_next(stance_on(hubrobo, terrain), 0.0)
+    assert phase.verdict.value == "no_foothold" and len(phase.plan.t) == 1, phase.reason
+    failure = phase.plan.diagnostics.failure
+    assert failure.limb == "lh" and "no foothold for lh" in failure.reason
+    assert np.allclose(failure.point[:2], goal[:2], atol=1e-9)  # on the ground there
+    assert failure.point[2] == pytest.approx(terrain.height(np.array(failure.point))[0])
+
+
 @pytest.fixture(scope="module")
 def bump_case(hubrobo):
     """lh's swing of the crawl over a ridge across its path midway, as high as the swing's

@@ -240,24 +240,33 @@ def assert_ends_at_rest(plan, swing=None):
         assert [(c.limb, c.grasp) for c in plan.gripper_commands][-1] == (swing, False)
 
 
-@pytest.mark.parametrize("robot_name, kwargs, verdict, match", [
+@pytest.mark.parametrize("robot_name, kwargs, verdict, match, limb", [
     ("dual_arm", dict(step=SingleStep(stride=0.6)), "unreachable",
      r"t = 0.00 s: swing goal of limb 'swing': dual_arm limb 'swing': target \[0.6725, "
-     r"-0.46, -1.5708\] is out of reach \(distance 0.6011 m, reach 0.0750 to 0.4250 m\)"),
+     r"-0.46, -1.5708\] is out of reach \(distance 0.6011 m, reach 0.0750 to 0.4250 m\)",
+     "swing"),
     ("hubrobo", dict(gait=CrawlGait(stride=0.14), method="bl"), "joint_limit",
      r"t = 0.00 s: swing goal of limb 'lh': hubrobo limb 'lh': target \[-0.0, 0.14, -0.1\] "
-     r"needs lh_joint1 = -77.1 deg, outside \[-60.0, 60.0\]"),
+     r"needs lh_joint1 = -77.1 deg, outside \[-60.0, 60.0\]", "lh"),
 ])
 def test_a_foothold_out_of_reach_is_a_verdict_before_anything_moves(
-        robot_name, kwargs, verdict, match, request):
+        robot_name, kwargs, verdict, match, limb, request):
     """A stride the limb cannot make: the plan's verdict and its reason (the limb, the
-    target, what is wrong), not an exception; nothing moves, the gripper never opens."""
+    target, what is wrong), not an exception; nothing moves, the gripper never opens. The
+    failure names the limb and the goal (the limb's start a stride on) for a program too."""
     robot = request.getfixturevalue(robot_name)
     plan_of = planning.plan_crawl if robot_name == "hubrobo" else planning.plan_single_step
     with pytest.warns(RuntimeWarning, match=f"flagged {verdict}"):
         plan = plan_of(robot, **kwargs)
     assert plan.diagnostics.verdict == verdict and not plan.ok
     assert re.fullmatch(match, plan.diagnostics.reason), plan.diagnostics.reason
+    failure = plan.diagnostics.failure
+    stride = kwargs["step"].stride if "step" in kwargs else kwargs["gait"].stride
+    start = kinematics.gripper_tasks(robot, robot.stance_q())[limb]
+    lift = 0.0 if "step" in kwargs else kwargs["gait"].lift * robot.surface_normal
+    assert failure.limb == limb
+    assert np.allclose(failure.point, start + lift + [stride, 0.0, 0.0][:len(start)],
+                       atol=1e-12)
     assert len(plan.t) == 1 and np.array_equal(plan.q[0], robot.stance_q())
     assert_ends_at_rest(plan)
 

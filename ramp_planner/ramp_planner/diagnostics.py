@@ -62,6 +62,15 @@ class SwingReport:
     max_dl_ang: float | None = None
 
 
+class PlanFailure(NamedTuple):
+    """What cut a plan short (verdicts joint_limit, unreachable, no_foothold): why, and the
+    limb and world point it names where it names one."""
+
+    reason: str
+    limb: str | None = None
+    point: tuple[float, float, float] | None = None
+
+
 @dataclass
 class PlanDiagnostics:
     """A plan's diagnostics, per limb where a dict; the total momentum L of Eq. (1) and its
@@ -78,7 +87,7 @@ class PlanDiagnostics:
     max_support_drift_m: float
     momentum: np.ndarray
     momentum_rate: np.ndarray
-    failure: str | None = None  # what cut the plan short (joint_limit, unreachable)
+    failure: PlanFailure | None = None  # what cut the plan short
     alpha_applied: list[AlphaApplied] = field(default_factory=list)
 
     @property
@@ -86,7 +95,7 @@ class PlanDiagnostics:
         """Why the verdict flags the plan: the failure that cut it short, or what diagnose
         found."""
         if self.failure:
-            return self.failure
+            return self.failure.reason
         if self.verdict == PlanVerdict.SINGULAR:
             return (f"limbs {self.singular_limbs} pass a singular configuration (smallest "
                     f"singular value below {self.singular_threshold})")

@@ -233,8 +233,12 @@ class Executive:
         for warning in phase.warnings:
             self._log(Level.WARNING, warning)
         if phase.verdict is not PlanVerdict.OK:
+            failure = phase.plan.diagnostics.failure
+            named = {} if failure is None else {  # the limb and point it names, for a program
+                "limb": failure.limb, "point": None if failure.point is None else
+                [round(v, 6) for v in failure.point]}
             self._hold(now, f"phase {phase.index} ({phase.name}) is flagged {phase.verdict}: "
-                            f"{phase.reason}", FLAG_EVENTS.get(phase.verdict, "hold"))
+                            f"{phase.reason}", FLAG_EVENTS.get(phase.verdict, "hold"), **named)
             return self._out
         if not self.active:
             return self._out
@@ -587,13 +591,14 @@ class Executive:
         self._publish(now)
 
     # --- holding -------------------------------------------------------------------------------
-    def _hold(self, now: float, reason: str, kind: str) -> None:
-        """Stop stepping for good: hold the measured joints, say why (event ``kind``)."""
+    def _hold(self, now: float, reason: str, kind: str, **info) -> None:
+        """Stop stepping for good: hold the measured joints, say why (event ``kind``, with
+        ``info``)."""
         if self.mode is Mode.HOLDING:
             return
         self.mode, self.problem = Mode.HOLDING, reason
         self._send_hold(now)
-        self._event(now, kind, reason=reason)
+        self._event(now, kind, reason=reason, **info)
         self._log(Level.ERROR, f"holding: {reason}")
 
     def _send_hold(self, now: float) -> bool:

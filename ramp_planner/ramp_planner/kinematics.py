@@ -19,7 +19,14 @@ from .robots import Robot, check_vector
 
 
 class IKError(ValueError):
-    """Inverse kinematics found no admissible solution."""
+    """Inverse kinematics found no admissible solution: for ``limb`` (None: not one limb's),
+    at the world task ``target`` (None: not one point's, or a base-frame one: limb_ik's;
+    the world-target functions fill it in)."""
+
+    def __init__(self, message: str, limb: str | None = None, target=None):
+        super().__init__(message)
+        self.limb = limb
+        self.target = None if target is None else np.asarray(target, dtype=float).copy()
 
 
 class UnreachableError(IKError):
@@ -128,7 +135,7 @@ def _axis(robot: Robot, joint_id: int) -> np.ndarray:
 
 def _require(cond: bool, robot: Robot, limb: str, what: str) -> None:
     if not cond:
-        raise IKError(f"{robot.name} limb {limb!r}: analytic IK needs {what}")
+        raise IKError(f"{robot.name} limb {limb!r}: analytic IK needs {what}", limb)
 
 
 class LimbGeometry:
@@ -234,7 +241,7 @@ def _limb_ik(robot: Robot, limb: str, target: np.ndarray, ref: np.ndarray) -> np
         raise UnreachableError(
             f"{robot.name} limb {limb!r}: target {np.round(target, 4).tolist()} is out of reach "
             f"(distance {math.hypot(r, s):.4f} m, reach {abs(link_a - link_b):.4f} to "
-            f"{link_a + link_b:.4f} m)")
+            f"{link_a + link_b:.4f} m)", limb)
     candidates = [(_wrap_f(a), _wrap_f(b), _wrap_f(c)) for a, b, c in candidates]
     tol = 1e-9
     lo, hi, rf = chain.lower.tolist(), chain.upper.tolist(), np.asarray(ref).tolist()
@@ -249,7 +256,8 @@ def _limb_ik(robot: Robot, limb: str, target: np.ndarray, ref: np.ndarray) -> np
                for jn, v, lo, hi in zip(chain.joint_names, best, chain.lower, chain.upper)
                if v < lo - tol or v > hi + tol]
         raise JointLimitError(f"{robot.name} limb {limb!r}: target "
-                              f"{np.round(target, 4).tolist()} needs {'; '.join(bad)}")
+                              f"{np.round(target, 4).tolist()} needs {'; '.join(bad)}",
+                              limb)
     best = min(inside, key=lambda c: (c[0] - rf[0]) ** 2 + (c[1] - rf[1]) ** 2
                + (c[2] - rf[2]) ** 2)
     return np.array([min(max(v, a), b) for v, a, b in zip(best, lo, hi)])  # clipped
@@ -283,7 +291,11 @@ def limb_ik_world(robot: Robot, q: np.ndarray, limb: str, target_world: np.ndarr
     q = robot.check_configuration(q)
     target_world = check_vector(target_world, 3, f"IK target for {limb}")
     ref = robot.joint_positions(q, limb) if q_ref is None else q_ref
-    return limb_ik(robot, limb, world_to_base_task(robot, q, target_world), ref)
+    try:
+        return limb_ik(robot, limb, world_to_base_task(robot, q, target_world), ref)
+    except IKError as exc:
+        exc.target = target_world.copy()  # the world point, for a program
+        raise
 
 
 def limbs_ik_world(robot: Robot, q: np.ndarray, targets: dict) -> dict[str, np.ndarray]:
@@ -297,6 +309,10 @@ def limbs_ik_world(robot: Robot, q: np.ndarray, targets: dict) -> dict[str, np.n
         robot.limb(limb)
         target = check_vector(target, 3, f"IK target for {limb}")
         # q is checked above, so the reference (its joints) and the base-frame target are too.
-        out[limb] = _limb_ik(robot, limb, world_to_base_task(robot, q, target, base),
-                             q[robot.limbs[limb].q_idx])
+        try:
+            out[limb] = _limb_ik(robot, limb, world_to_base_task(robot, q, target, base),
+                                 q[robot.limbs[limb].q_idx])
+        except IKError as exc:
+            exc.target = target.copy()  # the world point, for a program
+            raise
     return out

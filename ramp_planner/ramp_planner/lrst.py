@@ -395,7 +395,7 @@ def check_footholds(robot: Robot, q: np.ndarray, limb: str, start, goal) -> None
         try:
             kinematics.limb_ik_world(robot, q, limb, point)
         except kinematics.IKError as exc:
-            raise type(exc)(f"swing {name} of limb {limb!r}: {exc}") from None
+            raise type(exc)(f"swing {name} of limb {limb!r}: {exc}", limb, point) from None
 
 
 def score_swing(robot: Robot, q: np.ndarray, limb: str, swing, height: float,
@@ -501,5 +501,5 @@ def lrst_swing(robot: Robot, q: np.ndarray, limb: str, goal, height: float, peri
         raise error(f"{robot.name} limb {limb!r}: neither LRST nor the baseline swing "
                     f"from {np.round(start, 4).tolist()} to {np.round(goal, 4).tolist()} "
                     f"at height {height} stays inside the "
-                    + ("joint limits" if reachable else "limb's reach"))
+                    + ("joint limits" if reachable else "limb's reach"), limb, goal)
     return LrstResult(fallback, False, status, elapsed, iters, score["cost"])

@@ -29,7 +29,8 @@ from . import distribution
 from . import kinematics
 from . import momentum
 from .commands import GripperCommand
-from .diagnostics import AlphaApplied, PlanDiagnostics, PlanVerdict, SwingReport, diagnose
+from .diagnostics import (AlphaApplied, PlanDiagnostics, PlanFailure, PlanVerdict, SwingReport,
+                          diagnose)
 from .gait import CrawlGait, SingleStep, unit_direction
 from .methods import METHODS, check_method  # noqa: F401 - plan.METHODS: the node imports it
 from .footholds import FootholdError, find_foothold
@@ -124,7 +125,7 @@ class _Mark(NamedTuple):
     t: float
     n_rows: int  # ticks recorded
     verdict: PlanVerdict
-    failure: str | None
+    failure: PlanFailure | None
 
 
 class _Pass(NamedTuple):
@@ -186,7 +187,7 @@ class PhasePlanner:
         self.phases: list[PhaseSpan] = []
         self.swings: list[SwingReport] = []
         self.verdict: PlanVerdict = PlanVerdict.OK
-        self.failure: str | None = None
+        self.failure: PlanFailure | None = None
         self.qp = distribution.qp_distributor(robot) if method == "ramp_qp" else None
         self.alphas_applied: list[AlphaApplied] = []  # ramp_qp's, segment by segment
 
@@ -206,7 +207,11 @@ class PhasePlanner:
         the joints past their limits) its reason."""
         verdict = (PlanVerdict.UNREACHABLE if isinstance(exc, kinematics.UnreachableError)
                    else PlanVerdict.JOINT_LIMIT)
-        self.verdict, self.failure = verdict, f"t = {self.t:.2f} s: {exc}"
+        self.verdict, self.failure = verdict, self._failure(exc, exc.limb, exc.target)
+
+    def _failure(self, exc: Exception, limb, point) -> PlanFailure:
+        return PlanFailure(f"t = {self.t:.2f} s: {exc}", limb,
+                           None if point is None else tuple(float(v) for v in point))
 
     def _halt(self) -> None:
         """End the plan at rest at the tick recorded last (the configuration now): the motion
@@ -369,7 +374,8 @@ class PhasePlanner:
                 foothold = find_foothold(self.terrain, goal_contact, robot.description
                                          .grippers[limb], n_hat, limb, self.foothold_search)
             except FootholdError as exc:
-                self.verdict, self.failure = PlanVerdict.NO_FOOTHOLD, f"t = {self.t:.2f} s: {exc}"
+                self.verdict = PlanVerdict.NO_FOOTHOLD
+                self.failure = self._failure(exc, exc.limb, exc.nominal)
                 return False
             goal_contact, n_goal = foothold.point, foothold.normal
             n_start = self.terrain.normal(contact)[0]
