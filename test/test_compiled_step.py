@@ -7,6 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from ramp_planner.kinematics import limbs_ik_world
+from ramp_planner.lie import integrate_free_flyer
 from ramp_planner.robots import load_robot
 from ramp_planner.terrain import load_terrain
 from ramp_sim_bridge import compiled_step
@@ -30,7 +31,7 @@ def test_the_integration_is_pinocchio_s(robot_name):
     robot = load_robot(robot_name)
     model = robot.model
     q, dv = ca.SX.sym("q", model.nq), ca.SX.sym("dv", model.nv)
-    f = ca.Function("f", [q, dv], [compiled_step.integrate_free_flyer(robot, q, dv)])
+    f = ca.Function("f", [q, dv], [integrate_free_flyer(robot, q, dv)])
     rng = np.random.default_rng(3)
     for angle in (1e-9, 1e-5, 0.009, 0.011, 0.3, 2.0):
         for _ in range(5):

@@ -40,6 +40,7 @@ from .limbs_ik import limbs_ik_world
 from .lrst import (LrstSolver, LrstWeights, check_footholds, check_lrst_solver, lrst_swing,
                    n_samples)
 from .robots import Robot
+from .segment import segment
 from .swing import baseline_swing
 from .terrain import Flat
 
@@ -153,17 +154,20 @@ class PhasePlanner:
                  singular_threshold: float, manipulability_floor: float, terrain=None,
                  foothold_search: float = FOOTHOLD_SEARCH_M,
                  swing_coupling=distribution.SwingCoupling.ALPHA,
-                 warm_starts: dict | None = None, lrst_solver=LrstSolver.SQP):
+                 warm_starts: dict | None = None, lrst_solver=LrstSolver.SQP,
+                 compiled: bool = True):
         """``terrain``: the ground of a legged robot (terrain.py; None: the plane z = 0);
         ``swing_coupling``: the reading of Eq. (8) that method "ramp" plans with
         (distribution.SwingCoupling); ``lrst_solver``: LRST's (lrst.LrstSolver: the SQP,
         or IPOPT alone, the verification path); ``warm_starts``: {limb:
         lrst.LrstWarmStart}, each limb's last LRST optimum, read and updated (share one
         dict across the phases of a gait: each swing then starts from the limb's last,
-        lrst.lrst_swing's ``warm``)."""
+        lrst.lrst_swing's ``warm``); ``compiled``: a segment's ticks by segment.py's compiled
+        calls where they apply (False: the per-tick loop alone, the reference)."""
         check_method(method)
         self.swing_coupling = distribution.check_swing_coupling(swing_coupling)
         self.lrst_solver = check_lrst_solver(lrst_solver)
+        self.compiled = bool(compiled)
         self.warm_starts = {} if warm_starts is None else warm_starts
         self.alpha = distribution.check_alpha(alpha)
         if not (np.isfinite(dt) and 0 < dt <= 0.1):
@@ -232,6 +236,28 @@ class PhasePlanner:
         for limb, phi in phis.items():
             q[self.robot.limbs[limb].q_idx] = phi
         return q
+
+    def _compiled_ticks(self, limb, xdot_path, x_next, supports, alpha, h) -> int:
+        """The segment's first ticks by segment.py's compiled calls, recorded as the per-tick
+        loop records them (the MD methods on a free flyer; none for ramp_qp, the planar
+        root, or ``compiled`` False); how many, the loop going on from there."""
+        if not self.compiled or self.qp is not None or self.robot.root != "free_flyer":
+            return 0
+        coupled = self.method == "ramp" and alpha != 0.0
+        alpha = alpha if coupled else 0.0
+        scale = alpha if (not coupled or self.swing_coupling is
+                          distribution.SwingCoupling.ALPHA) else 1.0
+        ticks = segment(self.robot)(self.q, xdot_path, x_next, supports, limb, alpha, scale,
+                                    distribution.DLS_EPS, h)
+        for q, v, xdot_b in zip(ticks.q, ticks.v, ticks.xdot_b):
+            self.rows_t.append(self.t)
+            self.rows_q.append(q)
+            self.rows_v.append(v)
+            self.rows_xb.append(xdot_b)
+            self.t += h
+        if len(ticks.q):
+            self.q = ticks.q_end
+        return len(ticks.q)
 
     def _tick_velocities(self, swing_limb, xdot_sw, alpha):
         robot, q = self.robot, self.q
@@ -321,7 +347,8 @@ class PhasePlanner:
         x_next = path.sample(t_local + duration / n)
         met = True
         res, lsw = [], []
-        for k in range(n):
+        start = self._compiled_ticks(limb, xdot_path, x_next, supports, alpha, duration / n)
+        for k in range(start, n):
             tick = self._tick_velocities(limb, xdot_path[k], alpha)
             met = met and tick.status == "ok"
             if tick.residual is not None:
@@ -503,11 +530,13 @@ def plan_crawl(robot: Robot, gait: CrawlGait = CrawlGait(), method: str = "ramp"
                weights: LrstWeights = LrstWeights(), singular_threshold: float | None = None,
                manipulability_floor: float = 0.0, terrain=None,
                swing_coupling=distribution.SwingCoupling.ALPHA,
-               warm_starts: dict | None = None, lrst_solver=LrstSolver.SQP) -> Plan:
+               warm_starts: dict | None = None, lrst_solver=LrstSolver.SQP,
+               compiled: bool = True) -> Plan:
     """``cycles`` cycles of the crawl gait from q0 (default: the stance, on ``terrain`` if
     one is given: ground.stance_on), method "bl" | "ramp" | "ramp_qp" at alpha; each base
     move follows the ground under the grippers (ground.follow_ground). ``warm_starts``: the
-    limbs' last LRST optima (PhasePlanner), read and updated; by default the crawl's own."""
+    limbs' last LRST optima (PhasePlanner), read and updated; by default the crawl's own.
+    ``compiled``: PhasePlanner's."""
     if robot.root != "free_flyer":
         raise ValueError(f"the crawl gait needs a legged 3-D robot, not {robot.name}")
     gait.validate(robot.limbs)
@@ -517,7 +546,7 @@ def plan_crawl(robot: Robot, gait: CrawlGait = CrawlGait(), method: str = "ramp"
         q0 = stance_on(robot, terrain)
     p = PhasePlanner(robot, method, alpha, dt, q0, weights, singular_threshold,
                      manipulability_floor, terrain, swing_coupling=swing_coupling,
-                     warm_starts=warm_starts, lrst_solver=lrst_solver)
+                     warm_starts=warm_starts, lrst_solver=lrst_solver, compiled=compiled)
     d = unit_direction(gait.direction)
     contacts0 = np.array(list(p.contacts.values()))
     ok, k = True, 0

@@ -31,6 +31,7 @@ from .distribution import SwingCoupling
 from .ground import follow_ground
 from .plan import Plan, PhasePlanner
 from .robots import Robot
+from .segment import segment
 from .state import fit_base
 from .terrain import Flat
 
@@ -134,7 +135,7 @@ class Schedule:
     def prepare(self) -> None:
         """Build (or load from the disk cache) the LRST problem of every limb the gait swings,
         and its SQP (the warm starts' solver), and the robot's compiled tick functions (IK,
-        MD, diagnostics). The first build on a machine compiles C, seconds a limb: better
+        MD, a free flyer's segments, diagnostics). The first build on a machine compiles C, seconds a limb: better
         before the first phase than in the middle of the gait, with the robot waiting for
         its next plan."""
         limbs = self.gait.order if isinstance(self.gait, CrawlGait) else (self.gait.limb,)
@@ -142,6 +143,8 @@ class Schedule:
             lrst_problem(self.robot, limb, n_samples(self.gait.curve_period)).sqp()
         limbs_ik(self.robot)
         md_tick_compiled(self.robot)
+        if self.robot.root == "free_flyer":
+            segment(self.robot)
         state_map(self.robot)
 
     @property

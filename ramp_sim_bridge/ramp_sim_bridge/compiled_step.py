@@ -10,8 +10,7 @@ C (``ramp_planner.compiled``), over buffers bound once:
 
 - q' = q (+) h v', v' = v + h a: the symplectic Euler update of ``dynamics`` (h = dt; h = 0
   at a block's first step, where (q, v) is the state itself), the free flyer's exponential
-  map written out as Pinocchio's integrate computes it (quaternion product, first-order
-  normalisation);
+  map written out as Pinocchio's integrate computes it (``ramp_planner.lie``);
 - F = G - (k + c) P at the gripper points P(q'), the spring-damper of ``contact`` in its
   prepared form, G' = c P + k p0 for the next step, pull = -F . n per grasp;
 - tau_pd = clip(kp (q_des - q') + kd (v_des - v'), +-limit), ``joint_control.PDTorque``;
@@ -36,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 from ramp_planner.cache import per_robot
 from ramp_planner.compiled import compile_function
+from ramp_planner.lie import integrate_free_flyer
 from ramp_planner.robots import Robot
 from ramp_planner.symbolic import SymbolicLimb, _skew
 from ramp_planner.wholebody import base_pose
@@ -45,9 +45,6 @@ from .dynamics import FloatingDynamics
 from .ground_contact import GroundContact
 from .joint_control import PDTorque
 
-# below this |w h| (rad) the exponential maps' coefficients are their Taylor series (to the
-# fourth order: the remainder is below 1e-17 there), above it their closed forms
-SMALL_ANGLE = 1e-2
 # steps the reference path takes at a time once a step is not the common one: a touch or a
 # grasp lasts longer, and a hand-over costs about as much as a reference step
 REFERENCE_RUN = 20
@@ -69,41 +66,6 @@ def supported(robot: Robot, controller, contacts: ContactSet, sensor_active: boo
     if sensor_active:
         return "a wrench sensor's noise or filter"
     return ""
-
-
-def _series(theta2, closed, terms):
-    """``closed`` (a function of theta^2), or where theta is small the series sum terms[k]
-    theta^(2k)."""
-    series = sum(c * theta2 ** k for k, c in enumerate(terms))
-    return ca.if_else(theta2 < SMALL_ANGLE ** 2, series, closed(ca.fmax(theta2, 1e-300)))
-
-
-def integrate_free_flyer(robot: Robot, q, dv):
-    """q (+) dv for ``robot``'s free-flyer root followed by its joints: the base by the SE(3)
-    exponential of dv[:6] (its own frame), the joints by addition (pin.integrate)."""
-    p, quat, joints = q[0:3], q[3:7], q[7:]
-    v, w = dv[0:3], dv[3:6]
-    theta2 = ca.dot(w, w)
-    # SE(3)'s V(w) = I + a [w]x + b [w]x^2: a = (1 - cos t)/t^2, b = (t - sin t)/t^3
-    a = _series(theta2, lambda t2: (1 - ca.cos(ca.sqrt(t2))) / t2, [1 / 2, -1 / 24, 1 / 720])
-    b = _series(theta2, lambda t2: (ca.sqrt(t2) - ca.sin(ca.sqrt(t2))) / (t2 * ca.sqrt(t2)),
-                [1 / 6, -1 / 120, 1 / 5040])
-    wx = _skew(w)
-    rot, _, _ = base_pose(robot, q)
-    p_new = p + rot @ (v + a * (wx @ v) + b * (wx @ (wx @ v)))
-    # exp3 as a quaternion: (sin(t/2)/t w, cos(t/2)), then quat * that
-    s = _series(theta2, lambda t2: ca.sin(ca.sqrt(t2) / 2) / ca.sqrt(t2),
-                [1 / 2, -1 / 48, 1 / 3840])
-    c = _series(theta2, lambda t2: ca.cos(ca.sqrt(t2) / 2), [1, -1 / 8, 1 / 384])
-    dq = ca.vertcat(s * w, c)
-    x1, y1, z1, w1 = quat[0], quat[1], quat[2], quat[3]
-    x2, y2, z2, w2 = dq[0], dq[1], dq[2], dq[3]
-    prod = ca.vertcat(w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-                      w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-                      w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2)
-    prod = prod * (3 - ca.dot(prod, prod)) / 2  # Pinocchio's firstOrderNormalize
-    return ca.vertcat(p_new, prod, joints + dv[6:])
 
 
 def step_function(robot: Robot, n_points: int, knees: bool) -> ca.Function:
