@@ -36,6 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from .cache import PerRobot, per_robot
+from .choices import check_choice
 from .md_compiled import md_tick_compiled
 from .kinematics import WORLD_ALIGNED, base_velocity_map, manipulability_of, task_rows
 from .quiet import stdout_silenced
@@ -216,11 +217,7 @@ class SwingCoupling(str, Enum):
 
 
 def check_swing_coupling(value) -> SwingCoupling:
-    try:
-        return SwingCoupling(value)
-    except ValueError:
-        raise ValueError(f"swing_coupling must be one of "
-                         f"{', '.join(c.value for c in SwingCoupling)}, got {value!r}") from None
+    return check_choice(SwingCoupling, "swing_coupling", value)
 
 
 def check_alpha(alpha) -> float:

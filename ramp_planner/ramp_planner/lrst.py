@@ -47,6 +47,7 @@ from .clearance import clear_baseline, clearances, floor_rows
 from .robots import Robot
 from .swing import BezierSwing, ViaPointSwing, baseline_swing, check_swing_inputs
 from .compiled import Buffered, compile_function
+from .choices import check_choice
 from .lrst_sqp import Multipliers, SqpProblem
 from .momentum import row_groups
 from .symbolic import SymbolicLimb, base_pose, rest_mass_moment
@@ -83,11 +84,7 @@ class LrstSolver(str, Enum):
 
 def check_lrst_solver(value) -> LrstSolver:
     """``value`` as an LrstSolver, else a ValueError naming the choices."""
-    try:
-        return LrstSolver(value)
-    except ValueError:
-        raise ValueError(f"lrst_solver must be one of "
-                         f"{', '.join(s.value for s in LrstSolver)}, got {value!r}") from None
+    return check_choice(LrstSolver, "lrst_solver", value)
 
 
 @dataclass(frozen=True)
@@ -333,8 +330,8 @@ class LrstProblem:
         # The starts are set up before the clock starts, as the parameters are (the bench
         # times BOBYQA from the same points): a cold solve's for certain, a warm one's
         # re-expressed for this start and goal.
-        sqp = LrstSolver(solver) is LrstSolver.SQP
-        if not sqp:
+        by_sqp = LrstSolver(solver) is LrstSolver.SQP
+        if not by_sqp:
             warm = None  # IPOPT alone: the verification path
         if warm is None:
             cold_start()
@@ -345,7 +342,7 @@ class LrstProblem:
             if planar:  # the ends' angle, fixed (as the cold start has it)
                 x_warm[[2, 5]] = x0[[2, 5]]
             starts.append(("warm", x_warm))
-        if sqp:
+        if by_sqp:
             starts.append(("cold", None))
         # the SQP's parameters from this problem's (params' layout): start, goal, T, R_b,
         # p_b, rest, without recomputing the base pose and the rest's mass moment
