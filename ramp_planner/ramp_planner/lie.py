@@ -1,9 +1,11 @@
-"""The free flyer's configuration update q (+) dv as CasADi expressions, written out as
-Pinocchio's integrate computes it: the base by the SE(3) exponential of dv[:6] in its own
-frame (quaternion product, first-order normalisation), the joints by addition. The
-simulator's compiled step (ramp_sim_bridge.compiled_step) and the planner's compiled
-segments (segment.py) integrate with it; test_compiled_step.py checks it against
-pin.integrate from 1e-9 to 2 rad."""
+"""The free flyer's Lie group operations as CasADi expressions, written out as Pinocchio
+computes them: q (+) dv (pin.integrate: the base by the SE(3) exponential of dv[:6] in its
+own frame, quaternion product, first-order normalisation; the joints by addition), SO(3)'s
+exponential (pin.exp3) and a rotation's quaternion (Eigen's, as pin.SE3ToXYZQUAT takes it).
+The simulator's compiled step (ramp_sim_bridge.compiled_step) and the planner's compiled
+segments (segment.py) use them; test_compiled_step.py checks integrate against
+pin.integrate from 1e-9 to 2 rad, test_segment.py exp3 and the quaternion against
+Pinocchio's."""
 from __future__ import annotations
 
 import casadi as ca
@@ -50,3 +52,23 @@ def integrate_free_flyer(robot: Robot, q, dv):
                       w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2)
     prod = prod * (3 - ca.dot(prod, prod)) / 2  # Pinocchio's firstOrderNormalize
     return ca.vertcat(p_new, prod, joints + dv[6:])
+
+
+def exp3(w):
+    """pin.exp3(w): the rotation by |w| about w (Rodrigues' formula, its series near 0)."""
+    theta2 = ca.dot(w, w)
+    a = _series(theta2, lambda t2: ca.sin(ca.sqrt(t2)) / ca.sqrt(t2), [1, -1 / 6, 1 / 120])
+    b = _series(theta2, lambda t2: (1 - ca.cos(ca.sqrt(t2))) / t2, [1 / 2, -1 / 24, 1 / 720])
+    wx = _skew(w)
+    return ca.DM.eye(3) + a * wx + b * (wx @ wx)
+
+
+def quaternion(rot):
+    """(x, y, z, w) of the rotation matrix ``rot`` as Eigen's Quaternion(Matrix3) computes it
+    on its branch of a positive trace (rotations below 120 degrees), and whether the trace
+    is positive (elsewhere Eigen takes another branch: the caller's numbers are not its)."""
+    trace = rot[0, 0] + rot[1, 1] + rot[2, 2]
+    t = ca.sqrt(ca.fmax(trace, 0.0) + 1.0)
+    f = 0.5 / t
+    return (ca.vertcat((rot[2, 1] - rot[1, 2]) * f, (rot[0, 2] - rot[2, 0]) * f,
+                       (rot[1, 0] - rot[0, 1]) * f, 0.5 * t), trace > 0)

@@ -40,7 +40,7 @@ from .limbs_ik import limbs_ik_world
 from .lrst import (LrstSolver, LrstWeights, check_footholds, check_lrst_solver, lrst_swing,
                    n_samples)
 from .robots import Robot
-from .segment import segment
+from .segment import base_segment, segment
 from .swing import baseline_swing
 from .terrain import Flat
 
@@ -249,6 +249,23 @@ class PhasePlanner:
                           distribution.SwingCoupling.ALPHA) else 1.0
         ticks = segment(self.robot)(self.q, xdot_path, x_next, supports, limb, alpha, scale,
                                     distribution.DLS_EPS, h)
+        self._append(ticks, h)
+        return len(ticks.q)
+
+    def _compiled_base_ticks(self, start, dp, dw, s, ds, h) -> int:
+        """A base move's first ticks by segment.py's compiled calls, recorded as base_phase's
+        loop records them (a free flyer's, ``compiled`` True); how many, the loop going on
+        from there."""
+        if (not self.compiled or self.robot.root != "free_flyer"
+                or set(self.contacts) != set(self.robot.limb_names)):
+            return 0
+        ticks = base_segment(self.robot)(self.q, s, ds, start, dp, dw, self.contacts,
+                                         distribution.DLS_EPS)
+        self._append(ticks, h)
+        return len(ticks.q)
+
+    def _append(self, ticks, h) -> None:
+        """Record the compiled ticks (segment.Ticks), h apart, and go on from their end."""
         for q, v, xdot_b in zip(ticks.q, ticks.v, ticks.xdot_b):
             self.rows_t.append(self.t)
             self.rows_q.append(q)
@@ -257,7 +274,6 @@ class PhasePlanner:
             self.t += h
         if len(ticks.q):
             self.q = ticks.q_end
-        return len(ticks.q)
 
     def _tick_velocities(self, swing_limb, xdot_sw, alpha):
         robot, q = self.robot, self.q
@@ -479,7 +495,9 @@ class PhasePlanner:
         dp = target.translation - start.translation
         dw = pin.log3(start.rotation.T @ target.rotation)  # body-frame rotation vector
         s_all, ds_all = _quintic_s(np.arange(n + 1) / n)  # the timing of every tick at once
-        for k in range(n + 1):
+        first = self._compiled_base_ticks(start, dp, dw, s_all[:n], ds_all[:n] / duration,
+                                          duration / n)
+        for k in range(first, n + 1):
             s, ds = float(s_all[k]), float(ds_all[k]) / duration
             rot = start.rotation @ pin.exp3(s * dw)
             pose = pin.SE3(rot, start.translation + s * dp)

@@ -31,7 +31,7 @@ from .distribution import SwingCoupling
 from .ground import follow_ground
 from .plan import Plan, PhasePlanner
 from .robots import Robot
-from .segment import segment
+from .segment import base_segment, segment
 from .state import fit_base
 from .terrain import Flat
 
@@ -145,6 +145,7 @@ class Schedule:
         md_tick_compiled(self.robot)
         if self.robot.root == "free_flyer":
             segment(self.robot)
+            base_segment(self.robot)
         state_map(self.robot)
 
     @property
