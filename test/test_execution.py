@@ -200,6 +200,7 @@ def test_a_gripper_that_does_not_open_pauses_the_plan_then_holds(rig, hubrobo):
     out = rig.run_until(phase.t0 + GRIP)
     pauses = events(out, "pause")
     assert len(pauses) == 1 and pauses[0].info["limb"] == phase.limb
+    assert pauses[0].info["verb"] == "open"  # what the gripper has not done yet
     assert rig.ex.current.t1 == pytest.approx(t1 + GRIP)
     np.testing.assert_allclose([c.t for c in rig.ex.commands], np.add(queued, GRIP))
     assert not rig.of(Motion, out)  # the controller's motion ends at the gate: it stands

@@ -562,7 +562,10 @@ def test_a_limb_lifts_only_once_its_gripper_has_opened(probe, tmp_path, hubrobo,
                        for e in probe.events)
         probe.wait_for(step, "the handshake's outcome", timeout=120, procs=procs)
     kinds = [e["kind"] for e in probe.events]
-    pauses = [e for e in probe.events if e["kind"] == "pause" and not e.get("at_gate")]
+    # the release's pauses (on a loaded machine the fake gripper's grasp report may come
+    # late too: a pause of the grasp's)
+    pauses = [e for e in probe.events if e["kind"] == "pause" and not e.get("at_gate")
+              and e["verb"] == "open"]
     assert commands and pauses and all(p["limb"] == "lh" for p in pauses)
     lh = [k for k, n in enumerate(hubrobo.joint_names) if n.startswith("lh_")]
     before = [m for t, m in received if t < opened[0]]

@@ -470,8 +470,8 @@ class Executive:
                        "error")
             return True
         if held:
-            self._event(now, "pause", limb=first.limb, delay_s=round(grip_time, 6),
-                        waiting_s=round(first.waiting_s, 6))
+            self._event(now, "pause", limb=first.limb, verb=first.verb,
+                        delay_s=round(grip_time, 6), waiting_s=round(first.waiting_s, 6))
             self._log(Level.WARNING,
                       f"pause: gripper {first.limb} does not yet report "
                       f"{'grasping' if first.verb == 'grasp' else 'open'}; the plan waits "
