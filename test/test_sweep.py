@@ -1,6 +1,8 @@
 """sweep: a small offline sweep through the local pool and through a local Ray instance
-gives the same rows; a half-done sweep resumes with only its missing cells; a failing cell
-is a row with its error, and the sweep goes on; bad configs are refused with the reason."""
+gives the same rows; the baseline runs once per point of the other axes, at alpha 0, as its
+row says; a half-done sweep resumes with only its missing cells; a failing cell is a row
+with its error, and the sweep goes on (and runs again with --retry-errors); bad configs are
+refused with the reason."""
 import csv
 
 import pytest
@@ -45,7 +47,7 @@ def local_run(tmp_path_factory):
 
 def test_a_sweep_writes_its_rows_json_and_maps(local_run):
     config, tmp, rows = local_run
-    assert len(rows) == len(config.cells()) == 8
+    assert len(rows) == len(config.cells()) == 6  # ramp 2 x 2, bl at alpha 0 x 2
     assert all(r["outcome"] == "success" and r["error"] == "" for r in rows), rows
     written = rows_of(tmp / "local")
     assert [r["cell"] for r in written] and {r["cell"] for r in written} == \
@@ -57,12 +59,15 @@ def test_a_sweep_writes_its_rows_json_and_maps(local_run):
     for method in ("ramp", "bl"):
         for kind in ("margin", "outcome"):
             assert (tmp / "local" / f"{method}_{kind}.png").stat().st_size > 0
+    # the baseline ran (and its row says it ran) at alpha 0, once per swing period
+    assert sorted((r["alpha"], r["planner.swing_period"]) for r in written
+                  if r["method"] == "bl") == [("0.0", "2.0"), ("0.0", "3.0")]
     # MD lowers the fixed limb's largest pull below the baseline's at every point
     by = {(r["method"], r["alpha"], r["planner.swing_period"]): float(r["max_pull_N"])
           for r in written}
     for (method, alpha, period), pull in by.items():
         if method == "ramp":
-            assert pull < by[("bl", alpha, period)]
+            assert pull < by[("bl", "0.0", period)]
 
 
 def test_ray_gives_the_local_pools_rows(local_run):
@@ -88,7 +93,7 @@ def test_a_half_done_sweep_runs_only_its_missing_cells(local_run):
     seen = []
     again = sweep.sweep(config, out, counting(sweep.local_runner(1), seen), progress=False)
     done = {r["cell"] for r in rows_of(tmp / "local")[:3]}
-    assert set(seen) == {c.key for c in config.cells()} - done and len(seen) == 5
+    assert set(seen) == {c.key for c in config.cells()} - done and len(seen) == 3
     assert comparable(again) == comparable(rows)
     seen.clear()
     sweep.sweep(config, out, counting(sweep.local_runner(1), seen), progress=False)
@@ -102,6 +107,16 @@ def test_a_failing_cell_is_a_row_with_its_error(tmp_path):
     by = {r["planner.swing_period"]: r for r in rows}
     assert by["2.0"]["outcome"] == "success"
     assert by["-1.0"]["outcome"] == "error" and "swing_period" in by["-1.0"]["error"]
+    seen = []
+    sweep.sweep(config, tmp_path / "out", counting(sweep.local_runner(1), seen),
+                progress=False)
+    assert seen == []  # an error row is a row: a resumed sweep leaves it
+    again = sweep.sweep(config, tmp_path / "out", counting(sweep.local_runner(1), seen),
+                        progress=False, retry_errors=True)
+    assert seen == [by["-1.0"]["cell"]]  # --retry-errors runs it alone again
+    assert comparable(again) == comparable(rows)  # (the same error again)
+    written = rows_of(tmp_path / "out")  # one row a cell: the old error row is gone
+    assert sorted(r["cell"] for r in written) == sorted(r["cell"] for r in rows)
 
 
 def test_a_folder_of_another_sweep_is_refused(local_run):

@@ -1,6 +1,7 @@
 """sweep: where RAMP is safe, over a grid or a seeded design of a scenario's parameters.
 
     ros2 run ramp_bringup_scripts sweep --config FILE --out DIR [--jobs N] [--ray ADDRESS]
+        [--retry-errors]
 
 The YAML config (DESIGN.md, "Sweeps"):
 
@@ -21,7 +22,10 @@ in ``DIR/results.csv`` holds its parameters, outcome, distance, maximum pull aga
 holding force, minimum manipulability, attitude, planning times and the terrain's seed, or
 the error it ended with (the sweep goes on). ``DIR/sweep.json`` has the config, the versions
 and the machine; ``DIR/<method>_margin.png`` and ``DIR/<method>_outcome.png`` the heatmaps.
-A second call with the same DIR runs only the cells it lacks. Cells run in local worker
+The baseline (``bl``) has no alpha: on an alpha axis it is one cell per point of the other
+axes, at alpha 0, and its maps have one alpha column. A second call with the same DIR runs
+only the cells it lacks (``--retry-errors``: also those whose row is an error, whose old
+rows it drops). Cells run in local worker
 processes (``--jobs``, one per core by default), or as Ray tasks on a running cluster with
 ``--ray ADDRESS`` (``auto``: the one ``ray start`` made on this machine).
 """
@@ -101,7 +105,15 @@ class SweepConfig:
             points = design_points(self.design["kind"], [self.axes[a] for a in names],
                                    self.design["samples"], self.design["seed"])
         points = [tuple(float(v) for v in p) for p in points]
-        return [Cell(m, tuple(zip(names, p))) for m in self.methods for p in points]
+        cells = [Cell(m, tuple((a, _ran_at(m, a, v)) for a, v in zip(names, p)))
+                 for m in self.methods for p in points]
+        return list(dict.fromkeys(cells))  # the baseline's alpha values are one cell
+
+
+def _ran_at(method: str, axis: str, value: float) -> float:
+    """The value a cell of ``method`` runs at: the baseline has no momentum distribution, so
+    an alpha axis is 0 for it (cell_scenario), in its cell and its row."""
+    return 0.0 if method == "bl" and axis == "alpha" else value
 
 
 def design_points(kind: str, ranges, samples: int, seed: int) -> list[tuple[float, ...]]:
@@ -466,18 +478,25 @@ def ray_runner(address: str) -> Callable:
 
 
 def sweep(config: SweepConfig, out: str | os.PathLike, runner: Callable,
-          progress: bool = True) -> list[dict]:
-    """Run the cells DIR/results.csv lacks, appending each row as it comes; then
-    sweep.json and the heatmaps. Returns every row, in the design's order."""
+          progress: bool = True, retry_errors: bool = False) -> list[dict]:
+    """Run the cells DIR/results.csv lacks (``retry_errors``: and those whose row is an
+    error, whose rows are dropped first), appending each row as it comes; then sweep.json
+    and the heatmaps. Returns every row, in the design's order."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     _same_sweep(config, out)
     cells = config.cells()
     _write_json(config, out, len(cells))  # first: what a resumed call checks itself against
     have = read_results(out)
-    todo = [c for c in cells if c.key not in have]
     fields = ["cell", "method", *config.axes, *COLUMNS]
     path = out / RESULTS
+    if retry_errors and any(r["outcome"] == "error" for r in have.values()):
+        have = {k: r for k, r in have.items() if r["outcome"] != "error"}
+        with path.open("w", newline="") as f:  # the rows kept, as they were
+            writer = csv.DictWriter(f, fields)
+            writer.writeheader()
+            writer.writerows(have.values())
+    todo = [c for c in cells if c.key not in have]
     if not path.is_file() or not have:  # (a file of only a header, or a torn first row)
         with path.open("w", newline="") as f:
             csv.DictWriter(f, fields).writeheader()
@@ -566,7 +585,7 @@ def heatmaps(config: SweepConfig, rows: Iterable[dict], out: Path) -> list[Path]
         mine = [r for r in rows if r["method"] == method]
         if not mine:
             continue
-        edges = [_levels(config, a, mine) for a in ax_names]
+        edges = [_levels(config, a, method) for a in ax_names]
         shape = (len(edges[1]), len(edges[0]))
         sums = {k: np.zeros(shape) for k in ("margin", "safe")}
         counts = {k: np.zeros(shape) for k in sums}
@@ -618,9 +637,11 @@ def heatmaps(config: SweepConfig, rows: Iterable[dict], out: Path) -> list[Path]
 BINS = 10  # a random design's bins per axis on the maps
 
 
-def _levels(config: SweepConfig, axis: str, rows) -> list[float]:
-    """The map's squares along an axis: a grid's values, or a range's BINS equal bins
-    (labelled by their centres)."""
+def _levels(config: SweepConfig, axis: str, method: str) -> list[float]:
+    """The map's squares along an axis for ``method``: a grid's values, or a range's BINS
+    equal bins (labelled by their centres); the baseline's alpha, 0 alone."""
+    if _ran_at(method, axis, 1.0) == 0.0:
+        return [0.0]
     if config.design["kind"] == "grid":
         return sorted(set(config.axes[axis]))
     low, high = config.axes[axis]
@@ -641,6 +662,8 @@ def main(args=None) -> int:
                         help="local worker processes (default: one per core)")
     parser.add_argument("--ray", default=None, metavar="ADDRESS",
                         help="run the cells as tasks on this Ray cluster ('auto': this host's)")
+    parser.add_argument("--retry-errors", action="store_true",
+                        help="run again the cells of DIR whose rows are errors")
     opts, _ = parser.parse_known_args(argv[1:])  # ros2 run may append ROS arguments
     if opts.jobs < 1:
         print("ramp-sweep: --jobs must be at least 1", file=sys.stderr)
@@ -648,7 +671,7 @@ def main(args=None) -> int:
     try:
         config = load_config(opts.config)
         runner = ray_runner(opts.ray) if opts.ray else local_runner(opts.jobs)
-        rows = sweep(config, opts.out, runner)
+        rows = sweep(config, opts.out, runner, retry_errors=opts.retry_errors)
     except SweepError as exc:
         print(f"ramp-sweep: {exc}", file=sys.stderr)
         return 2
