@@ -157,3 +157,22 @@ def test_a_limit_broken_by_the_relaxed_optimum_is_enforced_by_the_full_solve(hub
     assert fast.cost == pytest.approx(result.cost, rel=1e-4)
     assert score["phi"][:, j].max() <= upper[j]
     assert score["phi"][:, j].max() > upper[j] - 1e-3  # the limit is what stopped it
+
+
+@pytest.mark.parametrize("reach, height", [((-0.1, 0.05, 0.0), 0.3), ((0.1, -0.1, 0.0), 0.3)],
+                         ids=["ipopt through points out of reach", "a guess out of reach"])
+def test_points_out_of_the_limbs_reach_leave_stderr_clean(hubrobo, capfd, reach, height):
+    """A swing 0.3 m high leaves the leg's reach on the way (NaN rows): IPOPT steps around
+    such points, or a guess there ends its solve (Invalid_Number_Detected, in the fallback's
+    warning); neither writes CasADi's NaN lines on stderr."""
+    q = hubrobo.stance_q()
+    start = kinematics.gripper_tasks(hubrobo, q)["lh"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            lrst.lrst_swing(hubrobo, q, "lh", start + np.array(reach), height, 1.0, start=start,
+                            solver=lrst.LrstSolver.IPOPT)
+        except kinematics.IKError:  # the baseline out of reach too (the second case)
+            pass
+    err = capfd.readouterr().err
+    assert "NaN detected" not in err and "multipliers" not in err, err

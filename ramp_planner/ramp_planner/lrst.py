@@ -71,6 +71,11 @@ IPOPT_OPTIONS = {
     # not Sherman-Morrison's 2 x history extra back-solves with MUMPS: the same iterates,
     # less time per solve (the bench's lrst_solve_ms).
     "ipopt.limited_memory_aug_solver": "extended",
+    # A trial point that leaves the limb's reach is NaN: IPOPT cuts its step back, and a start
+    # outside the reach ends the solve (Invalid_Number_Detected, which lrst_swing's fallback
+    # warning names). CasADi's line per NaN evaluation on stderr says nothing more; nor does
+    # "Failed to calculate multipliers" of the parameters' multipliers, which nothing reads.
+    "show_eval_warnings": False, "calc_lam_p": False,
 }
 
 
