@@ -196,7 +196,7 @@ class Segment(_Chunks):
         """The ticks from q0 along the swing gripper's velocities ``xdot_sw`` and next
         positions ``x_next`` (ticks x 3), the other limbs held on ``targets``, up to the
         first that the per-tick loop must take (Ticks of fewer rows than x_next then)."""
-        q_a, sw_a, next_a, tg_a, sel_a, alpha_a, scale_a, eps_a, h_a = self.f.args
+        _, sw_a, next_a, tg_a, sel_a, alpha_a, scale_a, eps_a, h_a = self.f.args
         sel = np.zeros(len(self.names))
         sel[self.names.index(swing)] = 1.0
         # the constant inputs, one column per tick (column-major)
@@ -224,7 +224,7 @@ class BaseSegment(_Chunks):
         rates ds (ticks), the limbs held on ``targets``, the IK's reference joints q0's then
         each tick's, up to the first that the per-tick loop must take (Ticks of fewer rows
         than s then)."""
-        q_a, s_a, ds_a, r0_a, p0_a, dp_a, dw_a, tg_a, eps_a = self.f.args
+        _, s_a, ds_a, r0_a, p0_a, dp_a, dw_a, tg_a, eps_a = self.f.args
         for arg, value in ((r0_a, start.rotation.reshape(-1, order="F")),
                            (p0_a, start.translation), (dp_a, dp), (dw_a, dw),
                            (tg_a, self.targets(targets).reshape(-1, order="F"))):
