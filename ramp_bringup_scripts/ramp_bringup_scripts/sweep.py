@@ -25,9 +25,9 @@ and the machine; ``DIR/<method>_margin.png`` and ``DIR/<method>_outcome.png`` th
 The baseline (``bl``) has no alpha: on an alpha axis it is one cell per point of the other
 axes, at alpha 0, and its maps have one alpha column. A second call with the same DIR runs
 only the cells it lacks (``--retry-errors``: also those whose row is an error, whose old
-rows it drops). Cells run in local worker
-processes (``--jobs``, one per core by default), or as Ray tasks on a running cluster with
-``--ray ADDRESS`` (``auto``: the one ``ray start`` made on this machine).
+rows it drops). Cells run in local worker processes (``--jobs``, one per core by default),
+or as Ray tasks on a running cluster with ``--ray ADDRESS`` (``auto``: the one ``ray
+start`` made on this machine).
 """
 from __future__ import annotations
 
@@ -105,15 +105,15 @@ class SweepConfig:
             points = design_points(self.design["kind"], [self.axes[a] for a in names],
                                    self.design["samples"], self.design["seed"])
         points = [tuple(float(v) for v in p) for p in points]
-        cells = [Cell(m, tuple((a, _ran_at(m, a, v)) for a, v in zip(names, p)))
+        cells = [Cell(m, tuple((a, 0.0 if _no_alpha(m, a) else v) for a, v in zip(names, p)))
                  for m in self.methods for p in points]
         return list(dict.fromkeys(cells))  # the baseline's alpha values are one cell
 
 
-def _ran_at(method: str, axis: str, value: float) -> float:
-    """The value a cell of ``method`` runs at: the baseline has no momentum distribution, so
-    an alpha axis is 0 for it (cell_scenario), in its cell and its row."""
-    return 0.0 if method == "bl" and axis == "alpha" else value
+def _no_alpha(method: str, axis: str) -> bool:
+    """Whether ``axis`` is alpha for the baseline, which has no momentum distribution: it
+    runs at alpha 0 (cell_scenario), which its cell, its row and its maps say."""
+    return method == "bl" and axis == "alpha"
 
 
 def design_points(kind: str, ranges, samples: int, seed: int) -> list[tuple[float, ...]]:
@@ -640,7 +640,7 @@ BINS = 10  # a random design's bins per axis on the maps
 def _levels(config: SweepConfig, axis: str, method: str) -> list[float]:
     """The map's squares along an axis for ``method``: a grid's values, or a range's BINS
     equal bins (labelled by their centres); the baseline's alpha, 0 alone."""
-    if _ran_at(method, axis, 1.0) == 0.0:
+    if _no_alpha(method, axis):
         return [0.0]
     if config.design["kind"] == "grid":
         return sorted(set(config.axes[axis]))
