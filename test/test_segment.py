@@ -134,13 +134,14 @@ def test_exp3_and_the_quaternion_are_pinocchios():
     quat, proper = lie.quaternion(rot)
     quaternion = ca.Function("quaternion", [rot], [quat, proper])
     rng = np.random.default_rng(3)
-    for scale in (0.0, 1e-9, 1e-3, 1e-2, 0.3, 1.5, 2.0):
+    # beyond 120 degrees (2.5 and 3.1 rad) the trace is negative: off Eigen's branch, flagged
+    for scale in (0.0, 1e-9, 1e-3, 1e-2, 0.3, 1.5, 2.0, 2.5, 3.1):
         axis = rng.normal(size=3)
         v = scale * axis / np.linalg.norm(axis)
         expected = pin.exp3(v)
         np.testing.assert_allclose(np.array(exp3(v)), expected, rtol=0, atol=1e-14)
         q, ok = (np.array(r).reshape(-1) for r in quaternion(expected))
-        assert bool(ok[0]) == (np.trace(expected) > 0)
+        assert bool(ok[0]) == (scale < 2 * np.pi / 3)
         if ok[0]:  # Eigen's numbers on its branch, as SE3ToXYZQUAT gives them
             np.testing.assert_allclose(q, pin.SE3ToXYZQUAT(pin.SE3(expected, np.zeros(3)))[3:],
                                        rtol=0, atol=1e-15)
