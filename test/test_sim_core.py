@@ -309,9 +309,42 @@ def test_the_bolted_limb_cannot_be_released(dual_arm):
     assert sim.states["fixed"] == GripperState.GRASPING
 
 
+def test_a_closing_gripper_grasps_after_its_closing_time_where_it_is_then(hubrobo):
+    """grip_close_time 0.05 s: the gripper stays open (the ground's to push) for 50 steps
+    after the command, then grasps at the point it has reached, not where it was told; a
+    release meanwhile leaves it open; one that has left the surface by then fails."""
+    sim = Simulator(hubrobo, SimParams(initial_grasp=False, grip_close_time=0.05))
+    i = sim.limbs.index("lf")
+    sim.dyn.v[hubrobo.limbs["lf"].v_idx] = [0.2, 0.0, 0.0]  # lf's yaw swings the gripper sideways
+    told = gripper_points(hubrobo, sim.q)[i]
+    assert sim.command_gripper("lf", True) and sim.command_gripper("lh", True)  # accepted
+    sim.step(20)
+    assert sim.command_gripper("lh", False)  # lh: released while closing
+    sim.step(29)
+    assert sim.states["lf"] == GripperState.OPEN and not sim.events
+    sim.step(1)  # the 50th step
+    assert sim.states["lf"] == GripperState.GRASPING
+    (grasped,) = sim.events
+    assert grasped["kind"] == "grasped" and grasped["limb"] == "lf" and grasped["t"] == 0.05
+    now = gripper_points(hubrobo, sim.q)[i]
+    assert np.linalg.norm(now - told) > 1e-4  # it moved while closing (0.7 mm)
+    np.testing.assert_allclose(sim.contacts.anchor[i], now, rtol=0, atol=1e-12)
+    sim.step(200)
+    assert sim.states["lh"] == GripperState.OPEN and len(sim.events) == 1
+    # lifted 2 cm while closing: no surface within the tolerance when it closes
+    assert sim.command_gripper("rf", True)
+    q = sim.q.copy()
+    q[2] += 0.02
+    sim.dyn.q = q
+    sim.step(50)
+    assert sim.events[-1]["kind"] == "grasp_failed" and sim.events[-1]["limb"] == "rf"
+    assert sim.states["rf"] == GripperState.OPEN
+
+
 @pytest.mark.parametrize("field,value", [("contact_stiffness", 0.0), ("holding_force", -1.0),
                                          ("physics_rate", 10.0), ("gravity", float("nan")),
-                                         ("pd_kd", -0.1), ("velocity_kv", -1.0)])
+                                         ("pd_kd", -0.1), ("velocity_kv", -1.0),
+                                         ("grip_close_time", -0.01)])
 def test_bad_parameters_are_refused_by_name(field, value):
     with pytest.raises(ValueError, match=field):
         SimParams(**{field: value}).validate()

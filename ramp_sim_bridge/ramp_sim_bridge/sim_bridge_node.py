@@ -75,6 +75,9 @@ PARAMETERS = (
            "gravity along world -z, m/s^2 (1e-6 G; out of the dual-arm's plane)"),
     _float("grasp_tolerance", 0.0, 0.0, 0.1, "a grasp succeeds this close to the surface, m; "
            "0: each gripper's, from the robot description"),
+    _float("grip_close_time", 0.0, 0.0, 1.0, "s from a grasp command until the gripper holds, "
+           "where it is then (0: at the command); keep it below the gait's grip_time less "
+           "0.05 s, or the planner pauses grasps"),
     _float("torsional_stiffness", 50.0, 0.0, 1e6, "bolted limb: torsional spring, N m/rad"),
     _float("torsional_damping", 0.2, 0.0, 1e4, "bolted limb: torsional damper, N m s/rad"),
     # the joint controller's (the robot description's mode): defaults from the description

@@ -3,7 +3,8 @@ stepped at a fixed physics rate, with a list of events (grasped, released, grasp
 detached, error).
 
 Time is simulation time in seconds from 0. ``step(n)`` advances n physics steps; commands
-(trajectories, grasp / release) take effect at the next step. One step loop serves every
+(trajectories, grasp / release) take effect at the next step, a grasp ``grip_close_time``
+later (SimParams: the gripper closing). One step loop serves every
 robot: grasp forces (``contact``), a bolted limb's torsion, the ground's penalty contact
 where it is touched (``ground_contact``), the joint controller's torques
 (``joint_control``), one integration step (``dynamics``); each class keeps the buffers its
@@ -58,6 +59,16 @@ class SimParams:
     # lightest effective inertia, 5e-4 kg m^2), and stable at 1 kHz (_check_step)
     torsional_damping: float = 0.2
     initial_grasp: bool = True            # start with every gripper grasping at the stance
+    # s from a grasp command until the gripper holds: a gripper closing (its spines), as the
+    # gait's grip_time standstill assumes; meanwhile it is open (the ground pushes it), then
+    # it grasps where it is then (if within its tolerance). 0 (the default): at the command.
+    # A landing gripper bounces on the stiff, lightly damped ground for some 50 ms; grasped
+    # at once it is caught moving (the README, "Gripper closing"). Keep it below the gait's
+    # grip_time less the planner's check before the next motion (handshake.MIN_MARGIN,
+    # 0.04 s) and the state's publish period (0.01 s), or grasps pause the plan (at 0.05 s
+    # of the gaits' 0.1, a quarter of the hexapod's did). A bolted limb and the initial
+    # grasp: at once.
+    grip_close_time: float = 0.0
     # s: a trajectory starting further ahead of the clock is refused. A planner stamps its
     # phases a fraction of a second ahead; decades ahead is a sender on wall time.
     max_start_ahead: float = 10.0
@@ -113,6 +124,7 @@ class SimParams:
             "wrench_noise_moment": self.wrench_noise_moment >= 0.0,
             "wrench_filter_cutoff": 0.0 <= self.wrench_filter_cutoff < self.physics_rate / 2,
             "noise_seed": self.noise_seed >= 0,
+            "grip_close_time": self.grip_close_time >= 0.0,
         }
         for f in fields(self):
             value = getattr(self, f.name)
@@ -122,8 +134,8 @@ class SimParams:
         if bad:
             raise ValueError("invalid simulator parameters: " + "; ".join(bad) +
                              " (stiffness, holding force, tolerance > 0; rate >= 100 Hz; "
-                             "damping, gravity, gains, lag, noise, seed >= 0; the filter's "
-                             "cutoff below half the physics rate)")
+                             "damping, gravity, gains, lag, noise, seed, closing time >= 0; "
+                             "the filter's cutoff below half the physics rate)")
         return self
 
 
@@ -265,6 +277,8 @@ class Simulator:
                                    p.wrench_noise_moment, p.wrench_filter_cutoff, p.noise_seed)
         self.follower = TrajectoryFollower(self.dyn.q[self._qs])
         self.events: list[Event] = []
+        self._closing: dict[int, int] = {}  # a closing gripper's limb index: the step it holds
+        self._close_steps = int(round(p.grip_close_time / self.dt))
         self._torsion = bool(self.contacts.bolted.any())
         self.dyn.update_kinematics()
         self._compiled = None
@@ -277,8 +291,8 @@ class Simulator:
                     robot, self.dyn, self.contacts, self.ground, self.controller,
                     self.tau_full, self.dt)
         if p.initial_grasp:
-            for limb in self.limbs:
-                self.command_gripper(limb, True)
+            for i in range(len(self.limbs)):
+                self._close(i)
         self.ground.exclude(self.contacts.grasping)
 
     # --- commands -------------------------------------------------------------------------
@@ -318,10 +332,13 @@ class Simulator:
         return True
 
     def command_gripper(self, limb: str, grasp: bool) -> bool:
-        """Grasp (succeeds only at the surface, else a ``grasp_failed`` event) or release."""
+        """Grasp (succeeds only at the surface, else a ``grasp_failed`` event; after
+        grip_close_time, if any: True then, the outcome's event to come) or release (also of
+        a gripper still closing: it stays open)."""
         c = self.contacts
         i = c.index(limb)
         if not grasp:
+            self._closing.pop(i, None)
             if c.bolted[i]:
                 self.emit(EventKind.ERROR, what="release refused", limb=limb,
                           reason="the limb is bolted")
@@ -333,6 +350,15 @@ class Simulator:
             return True
         if c.state[i] == GripperState.GRASPING:
             return True
+        if self._close_steps and not c.bolted[i]:
+            self._closing.setdefault(i, self.steps + self._close_steps)  # (closing already)
+            return True
+        return self._close(i)
+
+    def _close(self, i: int) -> bool:
+        """Gripper i grasps where it is now, if within its tolerance of the surface (a
+        ``grasped`` event), else a ``grasp_failed`` event."""
+        c, limb = self.contacts, self.limbs[i]
         self.dyn.update_kinematics()
         p = self.dyn.P[i].copy()
         if c.grasp(i, p, self.dyn.R[i].copy()):
@@ -345,11 +371,16 @@ class Simulator:
 
     # --- stepping -------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
-        """Advance n physics steps."""
+        """Advance n physics steps (a closing gripper grasps between two, at its step)."""
         while n > 0:
             k = min(n, BLOCK)
+            if self._closing:
+                k = max(1, min(k, min(self._closing.values()) - self.steps))
             self._run(self.follower.sample_many((self.steps + np.arange(k)) * self.dt))
             n -= k
+            for i in [i for i, due in self._closing.items() if due <= self.steps]:
+                del self._closing[i]
+                self._close(i)
 
     def _run(self, setpoints: np.ndarray) -> None:
         """One physics step per setpoint ((k, 2, n)): compiled where it can be
