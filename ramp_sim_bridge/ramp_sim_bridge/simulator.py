@@ -4,12 +4,11 @@ detached, error).
 
 Time is simulation time in seconds from 0. ``step(n)`` advances n physics steps; commands
 (trajectories, grasp / release) take effect at the next step, a grasp ``grip_close_time``
-later (SimParams: the gripper closing). One step loop serves every
-robot: grasp forces (``contact``), a bolted limb's torsion, the ground's penalty contact
-where it is touched (``ground_contact``), the joint controller's torques
-(``joint_control``), one integration step (``dynamics``); each class keeps the buffers its
-part of the step needs. The ground is a terrain (``ramp_planner.terrain``), as the robot
-holds it (``ramp_planner.ground``).
+later (SimParams: the gripper closing). One step loop serves every robot: grasp forces
+(``contact``), a bolted limb's torsion, the ground's penalty contact where it is touched
+(``ground_contact``), the joint controller's torques (``joint_control``), one integration
+step (``dynamics``); each class keeps the buffers its part of the step needs. The ground is
+a terrain (``ramp_planner.terrain``), as the robot holds it (``ramp_planner.ground``).
 """
 from __future__ import annotations
 
@@ -63,11 +62,11 @@ class SimParams:
     # gait's grip_time standstill assumes; meanwhile it is open (the ground pushes it), then
     # it grasps where it is then (if within its tolerance). 0 (the default): at the command.
     # A landing gripper bounces on the stiff, lightly damped ground for some 50 ms; grasped
-    # at once it is caught moving (the README, "Gripper closing"). Keep it below the gait's
-    # grip_time less the planner's check before the next motion (handshake.MIN_MARGIN,
-    # 0.04 s) and the state's publish period (0.01 s), or grasps pause the plan (at 0.05 s
-    # of the gaits' 0.1, a quarter of the hexapod's did). A bolted limb and the initial
-    # grasp: at once.
+    # at once it is caught moving (ramp_sim_bridge/README.md, "Gripper closing"). Keep it
+    # below the gait's grip_time less the planner's check before the next motion
+    # (handshake.MIN_MARGIN, 0.04 s) and the state's publish period (0.01 s), or grasps
+    # pause the plan (at 0.05 s of the gaits' 0.1, a quarter of the hexapod's did). A bolted
+    # limb and the initial grasp: at once.
     grip_close_time: float = 0.0
     # s: a trajectory starting further ahead of the clock is refused. A planner stamps its
     # phases a fraction of a second ahead; decades ahead is a sender on wall time.
