@@ -616,14 +616,15 @@ class SqpProblem:
         return (0.5 * (total + total.T)).reshape(-1)
 
     @staticmethod
-    def _hessian(hess_gn, lam_lin: float, lam_ang: float, lam_z: float, dz_ds,
+    def _hessian(momentum, lam_lin: float, lam_ang: float, lam_z: float, dz_ds,
                  damping: float = 0.0) -> np.ndarray:
-        """The momentum rows' (_momentum_hessian's, and the epigraph variables' by their
-        groups' multiplier sums) and z(s*)'s, exact; made positive
-        definite; ``damping`` times its largest eigenvalue (at least 1) added on a3, a4."""
+        """The Lagrangian's Hessian: the momentum rows' (``momentum``, _momentum_hessian's;
+        the epigraph variables' by their groups' multiplier sums) and z(s*)'s, exact; made
+        positive definite; ``damping`` times its largest eigenvalue (at least 1) added on
+        a3, a4."""
         # (a3, a4, s*)'s block; the other four variables' curvatures are its own eigenvalues
         b = np.zeros((7, 7))
-        b[:6, :6] = hess_gn.reshape(6, 6)
+        b[:6, :6] = momentum.reshape(6, 6)
         curv_z = lam_z * dz_ds
         b[6] += curv_z
         b[:6, 6] += curv_z[:6]

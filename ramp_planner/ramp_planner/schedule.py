@@ -135,9 +135,9 @@ class Schedule:
     def prepare(self) -> None:
         """Build (or load from the disk cache) the LRST problem of every limb the gait swings,
         and its SQP (the warm starts' solver), and the robot's compiled tick functions (IK,
-        MD, a free flyer's segments, diagnostics). The first build on a machine compiles C, seconds a limb: better
-        before the first phase than in the middle of the gait, with the robot waiting for
-        its next plan."""
+        MD, a free flyer's swing and base segments, diagnostics). The first build on a
+        machine compiles C, seconds a limb: better before the first phase than in the middle
+        of the gait, with the robot waiting for its next plan."""
         limbs = self.gait.order if isinstance(self.gait, CrawlGait) else (self.gait.limb,)
         for limb in limbs:
             lrst_problem(self.robot, limb, n_samples(self.gait.curve_period)).sqp()
