@@ -219,6 +219,7 @@ def test_joint_states_follow_a_trajectory_and_bad_ones_are_rejected(bridge):
 
 @pytest.mark.parametrize("override,needle", [("contact_stiffness:=-5.0", "contact_stiffness"),
                                              ("grip_close_time:=-0.1", "grip_close_time"),
+                                             ("ground_friction:=3.0", "ground_friction"),
                                              ("robot:=spider", "spider")])
 def test_bad_parameters_stop_the_node_at_start(override, needle):
     out = subprocess.run([sys.executable, str(EXE), "--ros-args", "-p", override], capture_output=True,

@@ -344,7 +344,8 @@ def test_a_closing_gripper_grasps_after_its_closing_time_where_it_is_then(hubrob
 @pytest.mark.parametrize("field,value", [("contact_stiffness", 0.0), ("holding_force", -1.0),
                                          ("physics_rate", 10.0), ("gravity", float("nan")),
                                          ("pd_kd", -0.1), ("velocity_kv", -1.0),
-                                         ("grip_close_time", -0.01)])
+                                         ("grip_close_time", -0.01),
+                                         ("ground_friction", -0.2)])
 def test_bad_parameters_are_refused_by_name(field, value):
     with pytest.raises(ValueError, match=field):
         SimParams(**{field: value}).validate()

@@ -1,7 +1,9 @@
 """The simulator on a terrain: grasps that need the surface under them and pull along their
 own normal, checked against the terrain's own queries; a leg (its gripper, its knee) pushed
 into the ground stopping on it, with the static balance of its joints against the ground's
-force through an independent Jacobian; the penalty contact's energy; the same seed giving
+force through an independent Jacobian; the penalty contact's energy; the ground's friction
+(its stick spring and Coulomb cone, a leg dragged along the ground, the energy it takes);
+the same seed giving
 the same ground in the simulator and in a fresh load; the sim_bridge node's terrain
 parameter and its latched terrain topics over real DDS (its installed executable, a late
 subscriber), and its refusal of a bad terrain."""
@@ -279,6 +281,130 @@ def test_the_ground_s_penalty_springs_add_no_energy(hubrobo):
     assert fine_peak < 0.35 * peak and abs(fine_after) < 0.35 * abs(after) + 1e-4
     _, damped = bounce(1000.0, 1.0)
     assert damped < -0.05
+
+
+def test_friction_sticks_inside_its_cone_slips_on_its_edge_and_forgets_on_leaving():
+    """One point on a tilted plane, moved along it by hand: inside the cone the force across
+    the normal is the stick spring and damper, -k u - c v_t, from where it first touched;
+    beyond it, mu times the normal force, along the spring's pull, the anchor moved to
+    match; lifted off, it forgets the anchor (its next touch starts a new one); mu 0 is the
+    frictionless contact's force to the bit."""
+    from ramp_planner.ground import Plane
+    from ramp_sim_bridge.ground_contact import GroundContact
+    plane = Plane([0.0, -0.6, 0.8])
+    n = np.array(plane.unit)
+    along = np.array([1.0, 0.0, 0.0])  # across the normal
+    k, c, mu = 4000.0, 1.0, 0.4
+    rows = np.zeros((1, 12))
+    ground = GroundContact(plane, ["p"], k, c, rows, friction=mu)
+    frictionless = GroundContact(plane, ["p"], k, c, rows.copy())
+    origin = -0.001 * n  # 1 mm in: |F_n| = 4 N at rest, a cone of 1.6 N
+    v = 0.01 * along + 0.002 * n
+
+    def force(point, velocity, contact=ground):
+        contact.rows[0, 9:] = point
+        return contact.forces(contact.touches(), velocity[None])[0]
+    force(origin, np.zeros(3))
+    np.testing.assert_allclose(ground.anchor[0], origin)
+    normal = lambda f: f @ n  # noqa: E731
+    f = force(origin + 0.0002 * along, v)  # 0.2 mm along: 0.8 N of spring, 0.01 of damper
+    f_n = k * 0.001 - c * 0.002
+    np.testing.assert_allclose(normal(f), f_n, rtol=1e-12)
+    np.testing.assert_allclose(f - normal(f) * n, -k * 0.0002 * along - c * 0.01 * along,
+                               rtol=1e-9)
+    assert np.allclose(ground.anchor[0], origin)  # stuck
+    f = force(origin + 0.001 * along, v)  # 1 mm: 4 N of spring, beyond the cone
+    tangential = f - normal(f) * n
+    np.testing.assert_allclose(np.linalg.norm(tangential), mu * normal(f), rtol=1e-12)
+    np.testing.assert_allclose(tangential / np.linalg.norm(tangential), -along, atol=1e-12)
+    # the anchor slid so that the spring alone pulls mu |F_n|
+    np.testing.assert_allclose(k * np.linalg.norm(origin + 0.001 * along - ground.anchor[0]),
+                               mu * f_n, rtol=1e-12)
+    e_spring = 0.5 * k * (mu * f_n / k) ** 2 + 0.5 * k * 0.001 ** 2
+    np.testing.assert_allclose(ground.energy(), e_spring, rtol=1e-9)
+    ground.rows[0, 9:] = 0.001 * n  # off the surface
+    assert ground.touches() is None and not ground.anchored.any()
+    force(origin + 0.003 * along, np.zeros(3))
+    np.testing.assert_allclose(ground.anchor[0], origin + 0.003 * along)  # a new anchor
+    for point, velocity in ((origin + 0.0004 * along, v), (origin, -v)):
+        np.testing.assert_array_equal(
+            force(point, velocity, GroundContact(plane, ["p"], k, c, rows.copy(), 0.0)),
+            force(point, velocity, frictionless))
+    with pytest.raises(ValueError, match="friction"):
+        GroundContact(plane, ["p"], k, c, rows, friction=-0.1)
+
+
+@pytest.mark.parametrize("mu", [0.3, 1.0])
+def test_a_leg_dragged_along_the_ground_slides_on_friction_s_cone_or_sticks(hubrobo, mu):
+    """HubRobo's open lf gripper pressed 2 cm into flat ground, then its setpoint dragged
+    2 cm along it: at mu 0.3 the leg pushes harder along the ground than friction holds
+    and the gripper slides, the force across the normal mu times the normal one; at mu 1
+    the gripper stays where it stood, inside the cone, and the joints hold the ground's
+    whole force (static balance through Pinocchio's Jacobian). Without friction
+    (test_a_gripper_pushed_into_the_ground_stops_on_it) the force is the normal's alone."""
+    sim = Simulator(hubrobo, SimParams(gravity=0.0, holding_force=50.0, ground_friction=mu),
+                    terrain=Flat())
+    sim.command_gripper("lf", False)
+    foot = sim.dyn.P[0].copy()
+    goal = sim.joint_positions()
+    for target in (foot - [0.0, 0.0, 0.02], foot + [0.02, 0.0, -0.02]):
+        goal[:3] = limbs_ik_world(hubrobo, sim.q, {"lf": target})["lf"]
+        assert sim.set_trajectory(hubrobo.joint_names, [sim.t + 0.5], [goal.copy()],
+                                  [np.zeros(12)])
+        sim.step(int(SETTLED / sim.dt))
+        if target[0] == foot[0]:
+            sim.dyn.update_kinematics()
+            pressed = sim.dyn.P[0].copy()
+    sim.dyn.update_kinematics()
+    force = sim.ground_forces[0]
+    across = np.hypot(force[0], force[1])
+    moved = np.linalg.norm(sim.dyn.P[0, :2] - pressed[:2])
+    assert force[2] > 0.5
+    if mu < 0.5:
+        np.testing.assert_allclose(across, mu * force[2], rtol=1e-9)
+        assert moved > 0.015
+    else:
+        assert 0.5 < across < mu * force[2] and moved < 0.001
+        assert_static_balance(sim, 0, "lf")
+
+
+def test_friction_only_takes_energy_out(hubrobo):
+    """The drop of test_the_ground_s_penalty_springs_add_no_energy (no damper, no joint
+    damping) with friction (mu 0.2): the feet splay as they land, and slip. The energy,
+    friction's springs counted, rises no more than symplectic Euler's error (a quarter of it
+    at 4x the rate) and ends lower than it began by a loss that does not shrink with the
+    step: friction's, physical; without friction it ends where it began."""
+    def drop(rate, mu):
+        start = hubrobo.stance_q()
+        start[2] += 0.002
+        p = SimParams(contact_damping=0.0, pd_kd=0.0, gravity=0.0, initial_grasp=False,
+                      physics_rate=rate, ground_friction=mu)
+        sim = Simulator(hubrobo, p, q0=start)
+        held = sim.follower.q_des.copy()
+        sim.dyn.v[2] = -0.05
+        e0, energies, slid = None, [], 0
+        for _ in range(int(0.4 * rate)):
+            dq = sim.dyn.q[sim._qs] - held
+            energy = sim.energy() + 0.5 * p.pd_kp * float(dq @ dq)
+            e0 = energy if e0 is None else e0
+            sim.step()
+            f = sim.ground_forces
+            across = np.hypot(f[:, 0], f[:, 1])
+            assert np.all(across <= mu * f[:, 2] * (1 + 1e-9) + 1e-12)  # inside the cone
+            slid += bool(np.any(across[f[:, 2] > 0.05] >= mu * f[f[:, 2] > 0.05, 2]
+                                * (1 - 1e-9)) and mu > 0)
+            energies.append(energy)
+        dq = sim.dyn.q[sim._qs] - held
+        energies.append(sim.energy() + 0.5 * p.pd_kp * float(dq @ dq))
+        assert not sim.ground_forces.any() and sim.v[2] > 0.0  # it bounced off
+        return max(energies) / e0 - 1.0, energies[-1] / e0 - 1.0, slid
+    peak, after, slid = drop(1000.0, 0.2)
+    fine_peak, fine_after, _ = drop(4000.0, 0.2)
+    _, frictionless, _ = drop(1000.0, 0.0)
+    assert slid > 5
+    assert peak < 0.04 and fine_peak < 0.35 * peak
+    assert after < -0.02 and abs(fine_after - after) < 0.1 * abs(after)
+    assert abs(frictionless) < 0.01 and after < frictionless - 0.02
 
 
 def test_the_ground_shown_is_on_the_surface(dual_arm, hubrobo, rough):

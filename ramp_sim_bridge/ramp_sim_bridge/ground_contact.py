@@ -13,9 +13,23 @@ the normal part of the grasp's compliant contact (the paper's Sec. III) with the
 c (``contact_stiffness``, ``contact_damping``): the compliance of one surface and one
 gripper, and a physics step that ``simulator`` has checked stable for that spring and damper
 at the lightest effective mass of any gripper (a knee, nearer the base, is heavier). The
-max(0, ...) keeps the damper from pulling a leaving point back into the ground. Friction is
-not modelled: a touching point slides freely along the surface. Only the points touch: a
-link between a knee and its gripper may cut through a bump of the ground between them.
+max(0, ...) keeps the damper from pulling a leaving point back into the ground. Only the
+points touch: a link between a knee and its gripper may cut through a bump of the ground
+between them.
+
+Friction (coefficient mu, ``ground_friction``; 0, the default, is none: a touching point
+slides freely) is Coulomb's, with the stiction of a tangential spring: a point that
+touches is tied to the surface point where it first touched (its anchor a) by the same
+spring and damper across the normal,
+
+    F_t = -k u - c v_t,   u = (p - a) - ((p - a) . n) n,   v_t = v - (v . n) n,
+
+and where |F_t| would exceed mu |F_n| it slips: F_t is cut to mu |F_n| along itself and
+the anchor moves so that the spring alone gives that (u = -F_t / k). A point that stops
+touching forgets its anchor. So a point sticks (to within the spring's stretch) while the
+force along the surface stays inside the friction cone, and slides on it otherwise, and
+friction only ever takes energy out but what its spring holds (``energy``). The tangential
+spring and damper are the normal ones: the same step is stable for them.
 
 Culling, so that the common step (nothing touching) costs a fraction of a microsecond: a
 height field is never higher than its ``max_height`` (a bound of its interpolation, so no
@@ -53,17 +67,23 @@ class GroundContact:
     ``forces(touch, velocities)`` their forces, into ``force`` (m, 3, world; zero off
     contact). ``exclude`` takes the points that have no part (the grasping grippers)."""
 
-    def __init__(self, surface, labels, stiffness: float, damping: float, rows: np.ndarray):
+    def __init__(self, surface, labels, stiffness: float, damping: float, rows: np.ndarray,
+                 friction: float = 0.0):
         self.surface = surface
         self.labels = tuple(labels)
         m = len(self.labels)
         if rows.shape != (m, 12):
             raise ValueError(f"{m} contact points need (m, 12) placement rows, not "
                              f"{rows.shape}")
+        if not friction >= 0.0:
+            raise ValueError(f"friction coefficient {friction}: must be >= 0")
         self.rows = rows
-        self.k, self.d = float(stiffness), float(damping)
+        self.k, self.d, self.mu = float(stiffness), float(damping), float(friction)
         self.force = np.zeros((m, 3))
         self.touching = False
+        # friction's anchors (world), where each touching point first touched (mu > 0)
+        self.anchor = np.zeros((m, 3))
+        self.anchored = np.zeros(m, dtype=bool)
         # what is compared with the limit: the height z (a view of the rows) for a height
         # field, the signed distance rows @ select for a plane
         self._plane = isinstance(surface, Plane)
@@ -141,23 +161,57 @@ class GroundContact:
     def forces(self, touch: Touch, velocities: np.ndarray) -> np.ndarray:
         """The penalty forces (k, 3, world) of ``touch`` at the points' velocities (k, 3),
         also written into ``force``."""
-        approach = np.einsum("ij,ij->i", velocities, touch.normal)
+        n = touch.normal
+        approach = np.einsum("ij,ij->i", velocities, n)
         magnitude = np.maximum(0.0, -self.k * touch.distance - self.d * approach)
-        f = magnitude[:, None] * touch.normal
+        f = magnitude[:, None] * n
+        if self.mu > 0.0:
+            f += self._friction(touch, velocities, approach, magnitude)
         self.force[:] = 0.0
         self.force[touch.index] = f
         self.touching = True
         return f
 
+    def _friction(self, touch: Touch, velocities, approach, normal_force) -> np.ndarray:
+        """The friction forces (k, 3) of ``touch`` (the module's docstring), moving the
+        anchors of the points that slip; the points that no longer touch forget theirs."""
+        index, n, p = touch.index, touch.normal, touch.points
+        new = ~self.anchored[index]
+        self.anchored[:] = False
+        self.anchored[index] = True
+        anchor = self.anchor[index]
+        anchor[new] = p[new]  # where it first touched
+        u = p - anchor
+        u -= np.einsum("ij,ij->i", u, n)[:, None] * n
+        v_t = velocities - approach[:, None] * n
+        f_t = -self.k * u - self.d * v_t
+        size = np.sqrt(np.einsum("ij,ij->i", f_t, f_t))
+        cap = self.mu * normal_force
+        slip = size > cap
+        if slip.any():
+            f_t[slip] *= (cap[slip] / size[slip])[:, None]
+            anchor[slip] = p[slip] + f_t[slip] / self.k  # the spring alone gives the cap
+        self.anchor[index] = anchor
+        return f_t
+
     def energy(self) -> float:
         """The penalty springs' energy (J), 1/2 k d^2 over the points below the surface (the
         spring's potential: exact on a plane; on a height field to first order in the
-        slope's change over the depth, as the distance is)."""
+        slope's change over the depth, as the distance is), and friction's, 1/2 k |u|^2
+        over the anchored points."""
         if not self._part:
             return 0.0
         d = self.surface.distance(self.rows[self._part, 9:])
-        return 0.5 * self.k * float(np.sum(np.minimum(d, 0.0) ** 2))
+        normal = 0.5 * self.k * float(np.sum(np.minimum(d, 0.0) ** 2))
+        if not self.anchored.any():
+            return normal
+        tied = np.flatnonzero(self.anchored)
+        u = self.rows[tied, 9:] - self.anchor[tied]
+        n = self.surface.distance_normal(self.rows[tied, 9:])[1]
+        u -= np.einsum("ij,ij->i", u, n)[:, None] * n
+        return normal + 0.5 * self.k * float(np.sum(u * u))  # and friction's springs'
 
     def _clear(self) -> None:
         self.force[:] = 0.0
         self.touching = False
+        self.anchored[:] = False

@@ -78,6 +78,8 @@ PARAMETERS = (
     _float("grip_close_time", 0.0, 0.0, 1.0, "s from a grasp command until the gripper holds, "
            "where it is then (0: at the command); keep it below the gait's grip_time less "
            "0.05 s, or the planner pauses grasps"),
+    _float("ground_friction", 0.0, 0.0, 2.0, "Coulomb's coefficient of the ground where a "
+           "point touches it without grasping (an open gripper, a knee); 0: none"),
     _float("torsional_stiffness", 50.0, 0.0, 1e6, "bolted limb: torsional spring, N m/rad"),
     _float("torsional_damping", 0.2, 0.0, 1e4, "bolted limb: torsional damper, N m s/rad"),
     # the joint controller's (the robot description's mode): defaults from the description

@@ -68,6 +68,12 @@ class SimParams:
     # pause the plan (at 0.05 s of the gaits' 0.1, a quarter of the hexapod's did). A bolted
     # limb and the initial grasp: at once.
     grip_close_time: float = 0.0
+    # Coulomb's coefficient between the ground and a point that touches it where it does not
+    # grasp (an open gripper, a knee; ground_contact). 0 (the default): none, the points
+    # slide freely. Frictionless is the paper's premise, not a measurement: it motivates
+    # RAMP by the friction of a surface to be explored being unknown beforehand (its Sec. I),
+    # so the planner counts on none; a study of a surface's friction sets its own.
+    ground_friction: float = 0.0
     # s: a trajectory starting further ahead of the clock is refused. A planner stamps its
     # phases a fraction of a second ahead; decades ahead is a sender on wall time.
     max_start_ahead: float = 10.0
@@ -124,6 +130,7 @@ class SimParams:
             "wrench_filter_cutoff": 0.0 <= self.wrench_filter_cutoff < self.physics_rate / 2,
             "noise_seed": self.noise_seed >= 0,
             "grip_close_time": self.grip_close_time >= 0.0,
+            "ground_friction": self.ground_friction >= 0.0,
         }
         for f in fields(self):
             value = getattr(self, f.name)
@@ -133,7 +140,8 @@ class SimParams:
         if bad:
             raise ValueError("invalid simulator parameters: " + "; ".join(bad) +
                              " (stiffness, holding force, tolerance > 0; rate >= 100 Hz; "
-                             "damping, gravity, gains, lag, noise, seed, closing time >= 0; "
+                             "damping, gravity, gains, lag, noise, seed, closing time, "
+                             "friction >= 0; "
                              "the filter's cutoff below half the physics rate)")
         return self
 
@@ -243,7 +251,7 @@ class Simulator:
         self.ground = GroundContact(
             self.surface, [f"{lb} gripper" for lb in self.limbs]
             + ([f"{lb} knee" for lb in self.limbs] if knees else []),
-            p.contact_stiffness, p.contact_damping, self.dyn.rows)
+            p.contact_stiffness, p.contact_damping, self.dyn.rows, p.ground_friction)
         grippers = robot.description.grippers
         holding = [p.holding_force or grippers[limb].holding_force for limb in self.limbs]
         tolerance = [p.grasp_tolerance or grippers[limb].grasp_tolerance for limb in self.limbs]
