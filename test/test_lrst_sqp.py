@@ -168,11 +168,13 @@ def test_the_sqp_solves_each_first_swing_to_ipopts_optimum(hubrobo, ground):
 @pytest.mark.parametrize("ground", ["flat", "rough"])
 def test_a_first_crawl_cycle_is_solved_cold_by_the_sqp_at_ipopts_optimum(name, ground,
                                                                          monkeypatch):
-    """Every swing of a first crawl cycle (no warm start yet), as the planner solves it:
-    by the SQP itself, no hand-over, at the optimum IPOPT finds for it (cost within 1e-4),
-    not another local optimum (with a Gauss-Newton Hessian and a penalty that only grew, 7
-    of these 16 handed over or converged 1 % above)."""
+    """Every swing of a first crawl cycle (no warm start yet: the robot's mirror limbs
+    taken away, see the next test), as the planner solves it: by the SQP itself, no
+    hand-over, at the optimum IPOPT finds for it (cost within 1e-4), not another local
+    optimum (with a Gauss-Newton Hessian and a penalty that only grew, 7 of these 16 handed
+    over or converged 1 % above)."""
     robot = load_robot(name)
+    monkeypatch.setattr(robot, "mirror_partners", {})
     terrain = None if ground == "flat" else load_terrain(ROUGH)
     calls, original, _ = _planned_crawl(robot, 1, terrain, monkeypatch)
     assert len(calls) == len(CrawlGait().order)
@@ -181,6 +183,51 @@ def test_a_first_crawl_cycle_is_solved_cold_by_the_sqp_at_ipopts_optimum(name, g
         ipopt = original(*args, **{**kwargs, "solver": lrst.LrstSolver.IPOPT})
         assert ipopt.solver == "ipopt" and ipopt.success
         assert fast.cost == pytest.approx(ipopt.cost, rel=1e-4), (args[2], fast.status)
+
+
+def test_the_mirror_limbs_are_the_left_and_right_legs_of_a_pair(hubrobo, dual_arm):
+    """Robot.mirror_partners: HubRobo's and the hexapod's left and right legs of each pair
+    (their hips and stance grippers mirror through the base's x-z plane, as Pinocchio
+    places them); none on the dual-arm, whose fixed and swing arms are not mirrored."""
+    assert hubrobo.mirror_partners == {"lf": "rf", "rf": "lf", "lh": "rh", "rh": "lh"}
+    assert load_robot("hexapod").mirror_partners == {
+        "lf": "rf", "rf": "lf", "lm": "rm", "rm": "lm", "lh": "rh", "rh": "lh"}
+    assert dual_arm.mirror_partners == {}
+    feet = kinematics.gripper_tasks(hubrobo, hubrobo.stance_q())
+    np.testing.assert_allclose(feet["rf"], feet["lf"] * [1, -1, 1], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["hubrobo", "hexapod"])
+@pytest.mark.parametrize("ground", ["flat", "rough"])
+def test_a_first_swing_starts_from_its_mirror_limb_s_optimum_reflected(name, ground,
+                                                                       monkeypatch):
+    """In a first crawl cycle a leg whose mirror leg has swung starts from that leg's
+    optimum reflected (LrstWarmStart.mirrored: the base's sagittal plane is the straight
+    crawl's), and the SQP converges from it to the optimum IPOPT finds from the lab's
+    guess (cost within 1e-4), in fewer iterations than the SQP takes from the guess (with
+    the reflection left out the flat crawl's rh takes more: the start is no nearer). The
+    legs whose mirror leg has not swung yet start cold."""
+    robot = load_robot(name)
+    terrain = None if ground == "flat" else load_terrain(ROUGH)
+    calls, original, planned = _planned_crawl(robot, 1, terrain, monkeypatch)
+    assert planned.diagnostics.verdict.value == "ok"
+    solved, mirrored = {}, 0
+    for args, kwargs, fast in calls:
+        limb = args[2]
+        partner = robot.mirror_partners[limb]
+        if partner not in solved:
+            assert kwargs["warm"] is None
+        else:
+            mirrored += 1
+            assert kwargs["warm"] == solved[partner].warm.mirrored()
+            assert fast.solver == "sqp" and "from the warm start" in fast.status, fast.status
+            ipopt = original(*args, **{**kwargs, "warm": None,
+                                       "solver": lrst.LrstSolver.IPOPT})
+            assert fast.cost == pytest.approx(ipopt.cost, rel=1e-4), limb
+            cold = original(*args, **{**kwargs, "warm": None})
+            assert fast.iterations < cold.iterations, (limb, fast.iterations)
+        solved[limb] = fast
+    assert mirrored >= 2  # (the gait's order: HubRobo's rh and rf, the hexapod's two)
 
 
 def test_the_dual_arm_step_is_the_sqps_at_ipopts_optimum(dual_arm):
@@ -213,16 +260,20 @@ def test_a_warm_start_is_the_swing_re_expressed_for_its_new_ends():
 
 @pytest.mark.parametrize("ground", ["flat", "rough"])
 def test_a_crawl_warm_starts_every_later_swing_at_ipopts_optimum(hubrobo, ground, monkeypatch):
-    """Three crawl cycles: the first cycle's swings are solved cold (from the lab's guess);
-    every later one starts from its limb's last optimum with the SQP's multipliers, is
-    solved by the SQP, and ends at the optimum IPOPT finds for it cold, within 1e-4."""
+    """Three crawl cycles: the first cycle's swings are solved cold (from the lab's guess)
+    or from their mirror leg's optimum (the test above); every later one starts from its
+    limb's last optimum with the SQP's multipliers, is solved by the SQP, and ends at the
+    optimum IPOPT finds for it cold, within 1e-4."""
     terrain = None if ground == "flat" else load_terrain(ROUGH)
     calls, original, planned = _planned_crawl(hubrobo, 3, terrain, monkeypatch)
     assert planned.diagnostics.verdict.value == "ok"
     legs = len(hubrobo.limb_names)
     assert len(calls) == 3 * legs
+    own = {}
     for args, kwargs, result in calls[:legs]:
-        assert kwargs["warm"] is None
+        assert kwargs["warm"] is None or kwargs["warm"] == own[
+            hubrobo.mirror_partners[args[2]]].mirrored()
+        own[args[2]] = result.warm
     for args, kwargs, result in calls[legs:]:
         assert kwargs["warm"] is not None and result.solver == "sqp", result.status
         assert kwargs["warm"].multipliers is not None

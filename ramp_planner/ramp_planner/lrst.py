@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from math import comb
 
@@ -144,6 +144,14 @@ class LrstWarmStart:
         frame = _swing_frame(start, goal, normal)
         return cls(tuple(frame @ (x[:3] - start)), tuple(frame @ (x[3:6] - goal)),
                    float(x[6]), tuple(float(v) for v in x[7:11]), multipliers)
+
+    def mirrored(self) -> "LrstWarmStart":
+        """The swing reflected through the plane of its stride and the normal (its frame's
+        side component negated): the mirror limb's swing (Robot.mirror_partners) where the
+        stride lies in the base's sagittal plane, a crawl's first cycle. The momentum rows
+        are norms, which a reflection keeps, so the multipliers are the same."""
+        return replace(self, a3=(self.a3[0], -self.a3[1], self.a3[2]),
+                       a4=(self.a4[0], -self.a4[1], self.a4[2]))
 
     def x0(self, start, goal, normal) -> np.ndarray:
         frame = _swing_frame(start, goal, normal)

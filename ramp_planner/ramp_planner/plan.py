@@ -47,6 +47,9 @@ from .terrain import Flat
 # m: how far a foothold may move from the gait's nominal one to find a graspable point: a
 # quarter of HubRobo's 0.08 m stride, so the gait keeps its geometry (footholds.py)
 FOOTHOLD_SEARCH_M = 0.02
+# rad: a limb's first LRST starts from its mirror limb's reflected optimum only if the stride
+# is this close to the base's sagittal plane (a straight crawl's is in it: 0)
+MIRROR_STRIDE = np.radians(10.0)
 
 # ramp_qp's segment fraction (PhasePlanner._follow): a pass meets its target if the momentum
 # the QP leaves beyond (1 - alpha) L_sw changes from tick to tick by at most this fraction of
@@ -397,6 +400,22 @@ class PhasePlanner:
             self._record(self.q, np.zeros(self.robot.nb), zero)
             self.t += self.dt
 
+    def _warm_start(self, limb, start, goal):
+        """Where the limb's LRST starts besides the lab's guess: its own last optimum (a gait
+        repeats each limb's swing), else, on its first swing, its mirror limb's reflected
+        (Robot.mirror_partners), where the stride lies within MIRROR_STRIDE of the base's
+        sagittal plane (there the reflection maps the one swing onto the other). Either is
+        only a start: where it fails the SQP starts again from the guess."""
+        own = self.warm_starts.get(limb)
+        partner = self.robot.mirror_partners.get(limb)
+        if own is not None or partner not in self.warm_starts:
+            return own
+        stride = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
+        side = self.robot.base_placement(self.q).rotation[:, 1]
+        if abs(float(stride @ side)) > np.sin(MIRROR_STRIDE) * np.linalg.norm(stride):
+            return None
+        return self.warm_starts[partner].mirrored()
+
     def leg_phase(self, limb, stride_vec, height, lift, lift_time, curve_period,
                   grip_time=0.0):
         """Release, stand for grip_time, lift, swing (LRST or the baseline), lower, grasp,
@@ -456,7 +475,7 @@ class PhasePlanner:
                         res = lrst_swing(robot, self.q, limb, goal, height, curve_period,
                                          self.weights, start=start, terrain=terrain,
                                          clearance=clearance, solver=self.lrst_solver,
-                                         warm=self.warm_starts.get(limb))
+                                         warm=self._warm_start(limb, start, goal))
                 except kinematics.IKError as exc:  # no admissible swing from here: a goal
                     # the lift's base motion put out of the limits, or neither LRST nor
                     # the baseline inside them

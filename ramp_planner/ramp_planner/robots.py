@@ -67,6 +67,7 @@ class Robot:
                                        for c in description.limbs}
         self.joint_names = tuple(j for limb in self.limbs.values() for j in limb.joint_names)
         self._stance = stance
+        self.mirror_partners = _mirror_partners(model, self.limbs, stance)
 
     @property
     def limb_names(self) -> tuple[str, ...]:
@@ -143,6 +144,33 @@ class Robot:
         base = (["vx", "vy", "vz", "wx", "wy", "wz"] if self.root == "free_flyer"
                 else ["vx", "vy", "wz"])
         return ["base." + b for b in base] + list(self.joint_names)
+
+
+MIRROR_TOL = 1e-6  # m: hips and stance grippers this close to each other's reflection
+
+
+def _mirror_partners(model: pin.Model, limbs: dict[str, Limb], stance: np.ndarray
+                     ) -> dict[str, str]:
+    """Each limb's mirror image through the base's x-z plane (its sagittal plane), where
+    the robot has one: the limb of as many joints whose hip (its first joint's origin) and
+    stance gripper, in the base frame, are this limb's with y negated (HubRobo's lf and rf).
+    What is mirrored is a start for an optimiser (LrstWarmStart.mirrored), so these two
+    points are the test, not the whole chain."""
+    data = model.createData()
+    q = stance.copy()
+    if model.joints[1].shortname() == "JointModelFreeFlyer":
+        q[:7] = [0, 0, 0, 0, 0, 0, 1]
+    else:
+        q[:4] = [0, 0, 1, 0]
+    pin.framesForwardKinematics(model, data, q)
+    base = data.oMi[1]
+    points = {name: np.concatenate([
+        (base.actInv(data.oMi[lb.joint_ids[0]])).translation,
+        (base.actInv(data.oMf[lb.frame_id])).translation]) for name, lb in limbs.items()}
+    flip = np.array([1.0, -1.0, 1.0, 1.0, -1.0, 1.0])
+    return {a: b for a in limbs for b in limbs
+            if a != b and len(limbs[a].joint_ids) == len(limbs[b].joint_ids)
+            and np.abs(points[a] * flip - points[b]).max() < MIRROR_TOL}
 
 
 def check_vector(x, size: int, what: str, names=None) -> np.ndarray:

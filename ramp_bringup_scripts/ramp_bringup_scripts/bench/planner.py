@@ -372,12 +372,21 @@ def run() -> dict:
         tic = time.perf_counter()
         plan.plan_crawl(hub, gait, method="ramp", alpha=0.5)  # caches warm from above
         first = time.perf_counter() - tic
-        cycles, solves = [], []
+        cycles, solves, unmirrored = [], [], []
+        partners = hub.mirror_partners
         for _ in range(CYCLE_RUNS):  # the median: single runs vary on a shared machine
             tic = time.perf_counter()
             p = plan.plan_crawl(hub, gait, method="ramp", alpha=0.5)
             cycles.append(time.perf_counter() - tic)
             solves += [s.lrst_solve_s for s in p.diagnostics.swings]
+            # side by side: the same cycle with every first swing from the lab's guess
+            hub.mirror_partners = {}
+            try:
+                tic = time.perf_counter()
+                plan.plan_crawl(hub, gait, method="ramp", alpha=0.5)
+                unmirrored.append(time.perf_counter() - tic)
+            finally:
+                hub.mirror_partners = partners
         rough = rough_terrain()
         plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, terrain=rough)  # its stance
         rough_cycles = []
@@ -403,6 +412,11 @@ def run() -> dict:
           f"{', '.join(f'{c * 1e3:.0f}' for c in cycles)} (first run {first * 1e3:.0f} ms); "
           f"LRST solves {', '.join(f'{s * 1e3:.0f}' for s in solves)} ms; "
           f"verdict {p.diagnostics.verdict}")
+    cold_cycle = statistics.median(unmirrored)
+    print(f"  the same cycle without the mirror starts (every swing from the lab's guess), "
+          f"run alternately: median {cold_cycle * 1e3:.0f} ms of "
+          f"{', '.join(f'{c * 1e3:.0f}' for c in unmirrored)}: the mirror starts "
+          f"{cold_cycle / cycle:.2f} x")
     print(f"crawl cycle on the rough asteroid ({rough.source}): median "
           f"{rough_cycle * 1e3:.0f} ms of {', '.join(f'{c * 1e3:.0f}' for c in rough_cycles)}"
           f", {rough_cycle / cycle:.2f} x the flat one; verdict {pr.diagnostics.verdict}")
@@ -415,6 +429,8 @@ def run() -> dict:
             "lrst_warm_speedup_vs_bobyqa_cycle2": warm_first,
             "lrst_solve_ms_median": statistics.median(solves) * 1e3, "md_tick_us": tick,
             "plan_cycle_ms": cycle * 1e3, "plan_cycle_ms_rough": rough_cycle * 1e3,
+            "plan_cycle_ms_no_mirror": cold_cycle * 1e3,
+            "plan_cycle_mirror_speedup": cold_cycle / cycle,
             "plan_cycle_ms_warm": warm_cycle * 1e3, "plan_cycle_ms_warm_rough": warm_rough * 1e3}
 
 
