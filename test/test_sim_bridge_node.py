@@ -228,6 +228,34 @@ def test_bad_parameters_stop_the_node_at_start(override, needle):
     assert needle in out.stderr + out.stdout
 
 
+def _start_up_line(log: Path, deadline_s: float = 60.0) -> str:
+    """The node's start-up line (``<robot>: physics ... Hz``) once its log has it."""
+    deadline = time.monotonic() + deadline_s
+    while True:
+        lines = [ln for ln in log.read_text(errors="replace").splitlines() if " Hz, " in ln]
+        if lines:
+            return lines[0]
+        assert time.monotonic() < deadline, log.read_text()[-2000:]
+        time.sleep(0.05)
+
+
+def test_the_start_up_line_names_what_a_run_changes_from_the_defaults(bridge, tmp_path):
+    """A run with a gripper closing time and ground friction says so when it starts; the
+    module's run (only the pace and publish rate, not physics) names nothing."""
+    assert "set:" not in _start_up_line(bridge.proc.log)
+    group = ProcessGroup(tmp_path)
+    child = group.start("sim_bridge", [sys.executable, str(EXE), "--ros-args",
+                                       "-r", "__ns:=/changed", "-p", "robot:=hubrobo",
+                                       "-p", "ground_friction:=0.4",
+                                       "-p", "grip_close_time:=0.03"])
+    try:
+        line = _start_up_line(child.log_path)
+    finally:
+        code = group.stop(grace=20.0)["sim_bridge"]
+    assert line.endswith("; set: grip_close_time 0.03, ground_friction 0.4"), line
+    assert code == 0
+
+
 def test_parameters_are_refused_while_it_runs(bridge):
     """Over DDS, as ``ros2 param set`` does it: the simulator is built from its parameters
     at start-up, so a change while it runs is refused as read-only, not silently ignored."""

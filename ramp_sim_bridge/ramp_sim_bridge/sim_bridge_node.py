@@ -181,9 +181,15 @@ class SimBridge(Node):
         self.failure = ""  # why the physics stopped: run_node then ends the node, exit code 1
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="physics", daemon=True)
+        # what a run changes from the robot's defaults (a lag, a closing time, friction ...)
+        defaults = SimParams.for_robot(self.robot)
+        changed = [f"{f.name} {getattr(params, f.name)}" for f in dataclasses.fields(SimParams)
+                   if f.name != "physics_rate"
+                   and getattr(params, f.name) != getattr(defaults, f.name)]
         self.get_logger().info(
             f"{self.robot.name}: physics {params.physics_rate:g} Hz, publishing every {self.chunk} "
-            f"steps, real_time_factor {self.rtf:g}")
+            f"steps, real_time_factor {self.rtf:g}"
+            + (f"; set: {', '.join(changed)}" if changed else ""))
 
     def _terrain(self, value: str):
         """The ``terrain`` parameter's ground; ValueError naming the parameter."""
