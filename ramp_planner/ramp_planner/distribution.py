@@ -37,6 +37,7 @@ import pinocchio as pin
 
 from .cache import PerRobot, per_robot
 from .choices import check_choice
+from .compiled import Buffered
 from .md_compiled import md_tick_compiled
 from .kinematics import WORLD_ALIGNED, base_velocity_map, manipulability_of, task_rows
 from .quiet import stdout_silenced
@@ -329,6 +330,10 @@ class QpDistributor:
                                    {"h": ca.Sparsity.dense(self.nx, self.nx),
                                     "a": ca.Sparsity.dense(self.m, self.nx)},
                                    {"printLevel": "none", "error_on_fail": False})
+            # evaluated in place (its arguments' conversions cost as much as qpOASES' work);
+            # hot-started from the last tick's QP in its memory, as the function's call was
+            self.qp = Buffered(self.solver, quiet_first=True)
+        self._arg = {name: self.qp.args[i] for i, name in enumerate(self.solver.name_in())}
         self.data = robot.new_data()
 
     def _cols(self, name: str) -> slice:
@@ -370,6 +375,7 @@ class QpDistributor:
         lba, uba = np.zeros(self.m), np.zeros(self.m)
         lbx, ubx = np.full(self.nx, -np.inf), np.full(self.nx, np.inf)
         sig = {}
+        singular = np.linalg.svd(kin.jm_all, compute_uv=False)  # every limb's, one call
         for k, name in enumerate(self.names):
             chain, cols = robot.limbs[name], self._cols(name)
             mmat[:, cols] = kin.hbm_all[k] * (alpha if name == swing_limb else 1.0)
@@ -395,7 +401,7 @@ class QpDistributor:
                 ubx[cols] = np.maximum(ubx[cols], nominal)
             lbx[cols] = np.maximum(lbx[cols], np.minimum((chain.lower - phi) / dt, 0.0))
             ubx[cols] = np.minimum(ubx[cols], np.maximum((chain.upper - phi) / dt, 0.0))
-            s_m = np.linalg.svd(kin.jm_all[k], compute_uv=False)
+            s_m = singular[k]
             m_now, sig[name] = float(manipulability_of(s_m)), float(s_m[-1])
             row = self.n_eq + k
             if manipulability_floor > 0:
@@ -404,16 +410,21 @@ class QpDistributor:
             else:
                 lba[row] = -np.inf
             uba[row] = np.inf
+        arg = self._arg
         hess = 2.0 * (mmat.T @ mmat + self.reg * np.eye(self.nx))
-        sol = self.solver(h=hess, g=np.zeros(self.nx), a=a, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
-        u = np.array(sol["x"]).reshape(-1)
-        ok = self.solver.stats().get("success", False) and np.all(np.isfinite(u))
-        if ok:
-            ok = np.allclose(a[:self.n_eq] @ u, lba[:self.n_eq], atol=1e-7)
+        arg["h"].reshape(self.nx, self.nx)[:] = hess.T  # column-major
+        arg["a"].reshape(self.nx, self.m)[:] = a.T
+        arg["lba"][:], arg["uba"][:], arg["lbx"][:], arg["ubx"][:] = lba, uba, lbx, ubx
+        u = self.qp()[0].copy()
+        ok = not self.qp.failed and bool(np.isfinite(u).all())
+        if ok:  # the equalities held (np.allclose's test, atol 1e-7)
+            target = lba[:self.n_eq]
+            ok = bool(np.all(np.abs(a[:self.n_eq] @ u - target)
+                             <= 1e-7 + 1e-5 * np.abs(target)))
         if not ok:
-            warnings.warn(f"ramp_qp: the QP of {robot.name} failed "
-                          f"({self.solver.stats().get('return_status', '?')}); this tick keeps "
-                          "the base still (no distribution)", RuntimeWarning, stacklevel=2)
+            warnings.warn(f"ramp_qp: the QP of {robot.name} failed (return code "
+                          f"{self.qp.buffer.ret()}); this tick keeps the base still (no "
+                          "distribution)", RuntimeWarning, stacklevel=2)
             t = md_tick(robot, q, swing_limb, xdot_sw, 0.0)
             t.status = "qp_failed"
             return t

@@ -387,6 +387,12 @@ def run() -> dict:
                 unmirrored.append(time.perf_counter() - tic)
             finally:
                 hub.mirror_partners = partners
+        plan.plan_crawl(hub, gait, method="ramp_qp", alpha=0.5)  # its QP built
+        qp_cycles = []
+        for _ in range(CYCLE_RUNS):  # the constrained MD (one QP a tick)
+            tic = time.perf_counter()
+            plan.plan_crawl(hub, gait, method="ramp_qp", alpha=0.5)
+            qp_cycles.append(time.perf_counter() - tic)
         rough = rough_terrain()
         plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, terrain=rough)  # its stance
         rough_cycles = []
@@ -412,6 +418,9 @@ def run() -> dict:
           f"{', '.join(f'{c * 1e3:.0f}' for c in cycles)} (first run {first * 1e3:.0f} ms); "
           f"LRST solves {', '.join(f'{s * 1e3:.0f}' for s in solves)} ms; "
           f"verdict {p.diagnostics.verdict}")
+    qp_cycle = statistics.median(qp_cycles)
+    print(f"  the same cycle by ramp_qp (a qpOASES QP a tick): median {qp_cycle * 1e3:.0f} ms of "
+          f"{', '.join(f'{c * 1e3:.0f}' for c in qp_cycles)}, {qp_cycle / cycle:.1f} x ramp's")
     cold_cycle = statistics.median(unmirrored)
     print(f"  the same cycle without the mirror starts (every swing from the lab's guess), "
           f"run alternately: median {cold_cycle * 1e3:.0f} ms of "
@@ -430,6 +439,7 @@ def run() -> dict:
             "lrst_solve_ms_median": statistics.median(solves) * 1e3, "md_tick_us": tick,
             "plan_cycle_ms": cycle * 1e3, "plan_cycle_ms_rough": rough_cycle * 1e3,
             "plan_cycle_ms_no_mirror": cold_cycle * 1e3,
+            "plan_cycle_ms_ramp_qp": qp_cycle * 1e3,
             "plan_cycle_mirror_speedup": cold_cycle / cycle,
             "plan_cycle_ms_warm": warm_cycle * 1e3, "plan_cycle_ms_warm_rough": warm_rough * 1e3}
 
