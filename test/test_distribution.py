@@ -134,6 +134,29 @@ def test_ramp_qp_respects_speed_limits_and_degrades_gracefully(hubrobo):
     assert np.linalg.norm(half.residual) > 1e-6  # the limits bind here too
 
 
+def test_a_ramp_qp_tick_that_cannot_be_met_keeps_the_base_still_and_the_next_one_solves(
+        hubrobo):
+    """A swing at 100 m/s: no joint speeds inside the limits keep the supports still, so
+    qpOASES fails; the tick says so (status qp_failed and a warning naming the return code)
+    and is plain MD at alpha 0 (the base still), and the next, feasible tick (its QP
+    hot-started from the failed one's memory) is the same as from a fresh solver's."""
+    q, sw = hubrobo.stance_q(), "lh"
+    feasible = np.array([0.1, 0.0, 0.03])
+    qp = distribution.qp_distributor(hubrobo)
+    before = qp.tick(q, sw, feasible, 1.0, 0.01)
+    with pytest.warns(RuntimeWarning, match="QP of hubrobo failed \\(return code"):
+        failed = qp.tick(q, sw, np.array([100.0, 0.0, 0.0]), 1.0, 0.01)
+    assert failed.status == "qp_failed" and not failed.xdot_b.any()
+    still = distribution.md_tick(hubrobo, q, sw, np.array([100.0, 0.0, 0.0]), 0.0)
+    for n in hubrobo.limb_names:
+        np.testing.assert_array_equal(failed.joint_velocities[n], still.joint_velocities[n])
+    after = qp.tick(q, sw, feasible, 1.0, 0.01)
+    assert after.status == "ok"
+    for n in hubrobo.limb_names:  # (qpOASES' own accuracy: its hot start differs)
+        np.testing.assert_allclose(after.joint_velocities[n], before.joint_velocities[n],
+                                   atol=1e-5)
+
+
 def test_ramp_qp_manipulability_floor_limits_the_decrease(hubrobo):
     q, sw = hubrobo.stance_q(), "lh"
     xdot_sw = np.array([0.1, 0.0, 0.03])
