@@ -127,6 +127,29 @@ def test_a_run_is_the_reference_path_s_to_rounding(hubrobo, terrain):
     assert 0 < steps < 0.9 * fast.steps
 
 
+@pytest.mark.parametrize("block", [10, 1000])
+def test_with_friction_a_run_is_the_reference_path_s_to_rounding(hubrobo, block):
+    """HubRobo dropped onto the ground (1 g, no damping in the ground or the joints) with
+    friction (mu 0.2): its feet bounce, so a foot tied to the ground leaves it within a
+    reference step and the compiled steps after it must forget its tie, as the reference
+    path does, or it lands again pulled towards where it last touched. The two paths agree
+    to rounding, in the node's 10-step blocks and in long ones."""
+    def drop(compiled):
+        start = hubrobo.stance_q()
+        start[2] += 0.002
+        params = SimParams(contact_damping=0.0, pd_kd=0.0, gravity=9.81, initial_grasp=False,
+                           ground_friction=0.2, compiled_step=compiled)
+        sim = Simulator(hubrobo, params, q0=start)
+        sim.dyn.v[2] = -0.05
+        for _ in range(1000 // block):
+            sim.step(block)
+        return sim
+    fast, reference = drop(True), drop(False)
+    assert 0 < fast._compiled.reference_steps < fast.steps  # both paths taken
+    np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.v, reference.v, rtol=0, atol=1e-12)
+
+
 def test_what_the_compiled_step_does_not_serve_says_why(dual_arm, hubrobo):
     assert Simulator(dual_arm).compiled_reason.startswith("a planar root")
     noisy = Simulator(hubrobo, SimParams.for_robot(hubrobo, wrench_noise_force=0.01))

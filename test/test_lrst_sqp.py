@@ -258,6 +258,45 @@ def test_a_warm_start_is_the_swing_re_expressed_for_its_new_ends():
     assert np.allclose(moved[6:], x[6:])
 
 
+def test_a_mirrored_warm_start_is_the_mirror_image_of_the_swing():
+    """LrstWarmStart.mirrored, re-expressed for the mirror swing (both ends reflected
+    through a vertical plane that holds the stride, then shifted): its control points are
+    the mirror images S (p - end) of the original's about the new ends, in world
+    coordinates; s* and the epigraph carry over, the Hessian of the multipliers does not.
+    And a crawl of no stride (the swing's frame has no direction of its own) starts its
+    mirrored legs cold: the planner does not mirror it."""
+    from ramp_planner import plan
+    from ramp_planner.lrst_sqp import Multipliers
+    normal = np.array([0.0, 0.0, 1.0])
+    start = np.array([-0.1, 0.15, 0.01])
+    goal = start + [0.08, 0.01, 0.003]
+    x = np.r_[start + [0.01, -0.02, 0.05], goal + [-0.02, -0.015, 0.04], 0.4, 0.2, 0.03, 0.0,
+              0.02]
+    warm = lrst.LrstWarmStart.of(x, start, goal, normal,
+                                 Multipliers(np.ones(3), np.zeros(3), 0.5, np.eye(11)))
+    m = np.cross(normal, goal - start)
+    m /= np.linalg.norm(m)
+    reflect = np.eye(3) - 2.0 * np.outer(m, m)
+    shift = np.array([0.02, -0.31, 0.0])
+    start_m, goal_m = reflect @ start + shift, reflect @ goal + shift
+    x_m = warm.mirrored().x0(start_m, goal_m, normal)
+    np.testing.assert_allclose(x_m[:3], start_m + reflect @ (x[:3] - start), atol=1e-12)
+    np.testing.assert_allclose(x_m[3:6], goal_m + reflect @ (x[3:6] - goal), atol=1e-12)
+    np.testing.assert_array_equal(x_m[6:], x[6:])
+    mirrored = warm.mirrored().multipliers
+    assert mirrored.hessian is None and mirrored.z == 0.5
+    hub = load_robot("hubrobo")
+    planner = plan.PhasePlanner(hub, "ramp", 0.5, 0.01, hub.stance_q(), lrst.LrstWeights(),
+                                0.0, 0.0)
+    feet = kinematics.gripper_tasks(hub, hub.stance_q())
+    planner.warm_starts["lh"] = warm
+    assert planner._warm_start("rh", feet["rh"], feet["rh"]) is None  # no stride
+    assert planner._warm_start("rh", feet["rh"], feet["rh"] + [0.0, 0.0, 0.02]) is None
+    assert planner._warm_start("rh", feet["rh"], feet["rh"] + [0.08, 0.0, 0.0]) is not None
+    assert planner._warm_start("rh", feet["rh"], feet["rh"] + [0.0, 0.08, 0.0]) is None
+    assert planner._warm_start("lf", feet["lf"], feet["lf"] + [0.08, 0.0, 0.0]) is None
+
+
 @pytest.mark.parametrize("ground", ["flat", "rough"])
 def test_a_crawl_warm_starts_every_later_swing_at_ipopts_optimum(hubrobo, ground, monkeypatch):
     """Three crawl cycles: the first cycle's swings are solved cold (from the lab's guess)

@@ -327,9 +327,9 @@ def test_friction_sticks_inside_its_cone_slips_on_its_edge_and_forgets_on_leavin
     force(origin + 0.003 * along, np.zeros(3))
     np.testing.assert_allclose(ground.anchor[0], origin + 0.003 * along)  # a new anchor
     for point, velocity in ((origin + 0.0004 * along, v), (origin, -v)):
-        np.testing.assert_array_equal(
-            force(point, velocity, GroundContact(plane, ["p"], k, c, rows.copy(), 0.0)),
-            force(point, velocity, frictionless))
+        depth = -float(point @ n)
+        np.testing.assert_array_equal(force(point, velocity, frictionless),
+                                      max(0.0, k * depth - c * float(velocity @ n)) * n)
     with pytest.raises(ValueError, match="friction"):
         GroundContact(plane, ["p"], k, c, rows, friction=-0.1)
 

@@ -137,21 +137,29 @@ class LrstWarmStart:
     epigraph: tuple[float, float, float, float]
     # the SQP's, per sample (its N); not part of the start's identity (arrays)
     multipliers: Multipliers | None = field(default=None, compare=False)
+    # the stride it was solved for (goal - start, world): a mirror limb's check
+    stride: tuple[float, float, float] = field(default=(1.0, 0.0, 0.0), compare=False)
 
     @classmethod
     def of(cls, x: np.ndarray, start, goal, normal,
            multipliers: Multipliers | None = None) -> "LrstWarmStart":
         frame = _swing_frame(start, goal, normal)
         return cls(tuple(frame @ (x[:3] - start)), tuple(frame @ (x[3:6] - goal)),
-                   float(x[6]), tuple(float(v) for v in x[7:11]), multipliers)
+                   float(x[6]), tuple(float(v) for v in x[7:11]), multipliers,
+                   tuple(float(v) for v in np.subtract(goal, start)))
 
     def mirrored(self) -> "LrstWarmStart":
         """The swing reflected through the plane of its stride and the normal (its frame's
-        side component negated): the mirror limb's swing (Robot.mirror_partners) where the
-        stride lies in the base's sagittal plane, a crawl's first cycle. The momentum rows
-        are norms, which a reflection keeps, so the multipliers are the same."""
+        side component negated), to be re-expressed for another swing as any warm start
+        (x0): the mirror limb's (Robot.mirror_partners) where the strides mirror each
+        other through the base's sagittal plane. The momentum rows are norms, which a
+        reflection keeps, so the multipliers carry over; their Hessian (in a3, a4's world
+        axes) does not: the first QP builds its own."""
+        multipliers = self.multipliers
+        if multipliers is not None:
+            multipliers = multipliers._replace(hessian=None)
         return replace(self, a3=(self.a3[0], -self.a3[1], self.a3[2]),
-                       a4=(self.a4[0], -self.a4[1], self.a4[2]))
+                       a4=(self.a4[0], -self.a4[1], self.a4[2]), multipliers=multipliers)
 
     def x0(self, start, goal, normal) -> np.ndarray:
         frame = _swing_frame(start, goal, normal)

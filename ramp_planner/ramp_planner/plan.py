@@ -47,8 +47,9 @@ from .terrain import Flat
 # m: how far a foothold may move from the gait's nominal one to find a graspable point: a
 # quarter of HubRobo's 0.08 m stride, so the gait keeps its geometry (footholds.py)
 FOOTHOLD_SEARCH_M = 0.02
-# rad: a limb's first LRST starts from its mirror limb's reflected optimum only if the stride
-# is this close to the base's sagittal plane (a straight crawl's is in it: 0)
+# rad: a limb's first LRST starts from its mirror limb's reflected optimum only if its stride
+# is within this angle (as a chord of the longer stride) of the mirror image of that limb's
+# (a straight crawl's strides are each other's: 0)
 MIRROR_STRIDE = np.radians(10.0)
 
 # ramp_qp's segment fraction (PhasePlanner._follow): a pass meets its target if the momentum
@@ -402,19 +403,26 @@ class PhasePlanner:
 
     def _warm_start(self, limb, start, goal):
         """Where the limb's LRST starts besides the lab's guess: its own last optimum (a gait
-        repeats each limb's swing), else, on its first swing, its mirror limb's reflected
-        (Robot.mirror_partners), where the stride lies within MIRROR_STRIDE of the base's
-        sagittal plane (there the reflection maps the one swing onto the other). Either is
-        only a start: where it fails the SQP starts again from the guess."""
+        repeats each limb's swing), else, on its first swing, its mirror limb's mirrored
+        (Robot.mirror_partners, LrstWarmStart.mirrored), where both strides lie within
+        MIRROR_STRIDE of each other's mirror image through the base's sagittal plane and
+        this one has a direction along the surface (the swing's frame has). Either is only a
+        start: where it fails the SQP starts again from the guess."""
         own = self.warm_starts.get(limb)
         partner = self.robot.mirror_partners.get(limb)
         if own is not None or partner not in self.warm_starts:
             return own
-        stride = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
+        theirs = self.warm_starts[partner]
+        normal = robot_normal(self.robot)
         side = self.robot.base_placement(self.q).rotation[:, 1]
-        if abs(float(stride @ side)) > np.sin(MIRROR_STRIDE) * np.linalg.norm(stride):
+        stride = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
+        mirrored = np.asarray(theirs.stride) - 2.0 * float(side @ theirs.stride) * side
+        along = stride - float(stride @ normal) * normal
+        longer = max(float(np.linalg.norm(stride)), float(np.linalg.norm(mirrored)))
+        if (np.linalg.norm(along) < 1e-6
+                or np.linalg.norm(stride - mirrored) > np.sin(MIRROR_STRIDE) * longer):
             return None
-        return self.warm_starts[partner].mirrored()
+        return theirs.mirrored()
 
     def leg_phase(self, limb, stride_vec, height, lift, lift_time, curve_period,
                   grip_time=0.0):

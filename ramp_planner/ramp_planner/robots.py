@@ -67,7 +67,8 @@ class Robot:
                                        for c in description.limbs}
         self.joint_names = tuple(j for limb in self.limbs.values() for j in limb.joint_names)
         self._stance = stance
-        self.mirror_partners = _mirror_partners(model, self.limbs, stance)
+        self.mirror_partners = (_mirror_partners(model, self.limbs, stance)
+                                if self.root == "free_flyer" else {})
 
     @property
     def limb_names(self) -> tuple[str, ...]:
@@ -146,31 +147,30 @@ class Robot:
         return ["base." + b for b in base] + list(self.joint_names)
 
 
-MIRROR_TOL = 1e-6  # m: hips and stance grippers this close to each other's reflection
+MIRROR_TOL = 1e-6  # m: joint origins and stance grippers this close to their reflection
 
 
 def _mirror_partners(model: pin.Model, limbs: dict[str, Limb], stance: np.ndarray
                      ) -> dict[str, str]:
     """Each limb's mirror image through the base's x-z plane (its sagittal plane), where
-    the robot has one: the limb of as many joints whose hip (its first joint's origin) and
-    stance gripper, in the base frame, are this limb's with y negated (HubRobo's lf and rf).
-    What is mirrored is a start for an optimiser (LrstWarmStart.mirrored), so these two
-    points are the test, not the whole chain."""
+    the robot has one: the limb of as many joints whose joint origins and stance gripper, in
+    the base frame at the stance, are this limb's with y negated, and whose links weigh the
+    same (HubRobo's lf and rf). What is mirrored is a start for an optimiser
+    (LrstWarmStart.reflected), so inertias and limits are not compared. A free-flying
+    base (the planar one's swing frame has no side axis to reflect)."""
     data = model.createData()
     q = stance.copy()
-    if model.joints[1].shortname() == "JointModelFreeFlyer":
-        q[:7] = [0, 0, 0, 0, 0, 0, 1]
-    else:
-        q[:4] = [0, 0, 1, 0]
+    q[:7] = [0, 0, 0, 0, 0, 0, 1]  # the base at the origin: world is its frame
     pin.framesForwardKinematics(model, data, q)
-    base = data.oMi[1]
-    points = {name: np.concatenate([
-        (base.actInv(data.oMi[lb.joint_ids[0]])).translation,
-        (base.actInv(data.oMf[lb.frame_id])).translation]) for name, lb in limbs.items()}
-    flip = np.array([1.0, -1.0, 1.0, 1.0, -1.0, 1.0])
+    flip = np.array([1.0, -1.0, 1.0])
+    shape = {name: (np.array([data.oMi[j].translation for j in lb.joint_ids]
+                             + [data.oMf[lb.frame_id].translation]),
+                    np.array([model.inertias[j].mass for j in lb.joint_ids]))
+             for name, lb in limbs.items()}
     return {a: b for a in limbs for b in limbs
             if a != b and len(limbs[a].joint_ids) == len(limbs[b].joint_ids)
-            and np.abs(points[a] * flip - points[b]).max() < MIRROR_TOL}
+            and np.abs(shape[a][0] * flip - shape[b][0]).max() < MIRROR_TOL
+            and np.abs(shape[a][1] - shape[b][1]).max() < 1e-9 * max(1.0, shape[a][1].max())}
 
 
 def check_vector(x, size: int, what: str, names=None) -> np.ndarray:

@@ -255,6 +255,8 @@ class CompiledStep:
                 self._load()
                 side, last, i = 0, None, end
                 continue
+            if last is None:  # a common step: nothing touches, so no friction tie holds
+                self.ground.clear()  # (a point that left in the reference run's last step)
             aba(model, data, out[0], out[1], out[3], world)
             h[0] = dt  # (A's first step of a block is the state itself)
             last, side, i = side, 1 - side, i + 1

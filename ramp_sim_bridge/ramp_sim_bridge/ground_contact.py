@@ -41,6 +41,7 @@ plane the signed distance itself is as cheap as a height and is what is compared
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -75,8 +76,8 @@ class GroundContact:
         if rows.shape != (m, 12):
             raise ValueError(f"{m} contact points need (m, 12) placement rows, not "
                              f"{rows.shape}")
-        if not friction >= 0.0:
-            raise ValueError(f"friction coefficient {friction}: must be >= 0")
+        if not (math.isfinite(friction) and friction >= 0.0):
+            raise ValueError(f"friction coefficient {friction}: must be finite and >= 0")
         self.rows = rows
         self.k, self.d, self.mu = float(stiffness), float(damping), float(friction)
         self.force = np.zeros((m, 3))
@@ -109,6 +110,7 @@ class GroundContact:
         grippers that grasp. The others take part again."""
         mask = [bool(x) for x in mask]
         self._part = [i for i in range(len(self.labels)) if i >= len(mask) or not mask[i]]
+        self.anchored[[i for i, out in enumerate(mask) if out]] = False  # held by its grasp
         self.version += 1
 
     def bound(self) -> tuple[np.ndarray, float, np.ndarray]:
