@@ -287,6 +287,51 @@ def test_record_then_replay_over_dds(ros_node, tmp_path):
     assert clock == sorted(clock) and clock[-1] == last
 
 
+def test_on_sim_time_what_comes_before_the_first_clock_is_logged_at_its_first_reading(
+        ros_node, tmp_path):
+    """A recorder on simulation time whose /clock has not come yet (its subscription
+    matched after the robot's topics, as on a loaded machine): the joint states it receives
+    meanwhile are written, in order, at the clock's first reading, not at 0, so that a
+    replay of the bag does not pause between them and the first tick (a planner fed by
+    such a replay saw its joint states go stale and held)."""
+    node, executor = ros_node
+    js_topic = node.resolve_topic_name("joint_states")
+    js_pub = node.create_publisher(JointState, "joint_states", STREAM)
+    clock_pub = node.create_publisher(Clock, "/clock", STREAM)
+    bag_dir = tmp_path / "bag"
+    recorder = subprocess.Popen([str(ros2_run_path("ramp_bringup_scripts", "record")),
+                                 "--out", str(bag_dir), "--topics", js_topic, "/clock",
+                                 "--ros-args", "-p", "use_sim_time:=true"],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        assert spin_until(executor, lambda: js_pub.get_subscription_count() > 0
+                          and clock_pub.get_subscription_count() > 0), "never subscribed"
+        for k in range(10):  # before any clock
+            js_pub.publish(joint_state(k))
+            executor.spin_once(timeout_sec=0.005)
+        # let them arrive before the first tick (the recorder shows nothing of what it
+        # holds, so there is no condition to wait for); then the clock starts at 5 s
+        time.sleep(0.2)
+        for k in range(10, 30):
+            t = 5.0 + 0.01 * (k - 10)
+            clock_pub.publish(Clock(clock=rclpy.time.Time(seconds=t).to_msg()))
+            js_pub.publish(joint_state(k))
+            executor.spin_once(timeout_sec=0.01)
+        meta = bag_dir / "metadata.yaml"
+        assert spin_until(executor, lambda: yaml.safe_load(meta.read_text())[
+            "rosbag2_bagfile_information"]["message_count"] >= 50, timeout=30)
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        out, _ = recorder.communicate(timeout=30)
+    assert recorder.returncode == 0, out
+    with AnyReader([bag_dir], default_typestore=TYPESTORE) as reader:
+        logged = [(reader.deserialize(raw, c.msgtype).position[0], t)
+                  for c, t, raw in reader.messages() if c.topic == js_topic]
+    assert [p for p, _ in logged] == pytest.approx([0.001 * k for k in range(30)])
+    times = [t for _, t in logged]
+    assert times == sorted(times) and times[0] >= 5_000_000_000, times[:12]
+
+
 def test_replay_gives_an_older_bags_events_to_todays_subscribers(ros_node, tmp_path):
     """A bag recorded while ramp/events was volatile: replayed, its events reach a
     subscriber with today's transient-local profile (a volatile publisher would not match

@@ -6,7 +6,8 @@
 Subscribes raw (no decode, no re-encode) to every topic it discovers (or the ones named),
 with a QoS adapted to the publishers' offered profiles, which it stores in the channel
 metadata. Log times come from the node's clock, so with ``use_sim_time`` a bag carries the
-simulation's time. SIGINT or SIGTERM finalises the bag; after a SIGKILL the completed chunks
+simulation's time (what arrives before the first /clock is written at that clock's first
+reading). SIGINT or SIGTERM finalises the bag; after a SIGKILL the completed chunks
 still read (see bag.py). With ``--robot`` (a built-in's name or a description's YAML) it
 subscribes to that robot's topics of DESIGN.md from the start and writes its description into
 the metadata's custom_data (rundata.description_metadata), so that the bag, with the URDF
@@ -42,6 +43,8 @@ from .transforms import TF_TOPIC
 
 # Topics every ROS node carries, recorded only when asked for by name.
 _NOISE = ("/rosout", "/parameter_events")
+# messages held for the first /clock on simulation time (a few seconds of a robot's streams)
+MAX_BEFORE_CLOCK = 10000
 
 
 class Recorder(Node):
@@ -63,6 +66,12 @@ class Recorder(Node):
                                          (ROBOT_DESCRIPTION, JOINT_STATES, ODOM)})
         self._recording: dict[str, object] = {}
         self._types: dict[str, str] = {}
+        # On simulation time the clock reads 0 until its first /clock: what comes before
+        # (the robot's topics, whose subscriptions matched first) waits for it and is written
+        # at that time, in order, not at 0 (a replay would play it, then pause for the
+        # seconds to the first tick: a planner fed by it saw its joint states go stale)
+        self._before_clock: list[tuple[str, bytes]] = []
+        self._sim_time = bool(self.get_parameter("use_sim_time").value)
         # Topics known in advance (name -> (type, QoS profile)) are subscribed to at once, so
         # that nothing a node publishes right after it starts is missed by discovery.
         for name, (type_name, profile) in (expected or {}).items():
@@ -115,12 +124,28 @@ class Recorder(Node):
                     str(publishers[0].topic_type_hash) if publishers else ""),
                     message_definition(self._types[topic]))
             now = self.get_clock().now().nanoseconds
-            self.writer.write(topic, now, data)
-            if self.tf and not self.tf_external:
-                for tf_topic, tf_data in self._tf.take(topic, data):
-                    write_tf(self.writer, self._tf, tf_topic, now, tf_data)
+            if now == 0 and self._sim_time:
+                self._before_clock.append((topic, data))
+                if len(self._before_clock) >= MAX_BEFORE_CLOCK:  # no simulator: as they are
+                    self.get_logger().warning("use_sim_time is true and no /clock has come: "
+                                              "recording at time 0", once=True)
+                    for early_topic, early in self._before_clock:
+                        self._write(early_topic, 0, early)
+                    self._before_clock.clear()
+                return
+            for early_topic, early in self._before_clock:
+                self._write(early_topic, now, early)
+            self._before_clock.clear()
+            self._write(topic, now, data)
         except OSError as exc:
             self._failed(exc)
+
+    def _write(self, topic: str, now: int, data: bytes) -> None:
+        """One message into the bag at log time ``now``, and the transforms it completes."""
+        self.writer.write(topic, now, data)
+        if self.tf and not self.tf_external:
+            for tf_topic, tf_data in self._tf.take(topic, data):
+                write_tf(self.writer, self._tf, tf_topic, now, tf_data)
 
     def _flush(self) -> None:
         if not self.writer.closed and not self.failure:
@@ -154,6 +179,9 @@ class Recorder(Node):
         """Finalise the bag (run_node calls it on SIGINT or SIGTERM, the context still up)."""
         self.writer.custom_data["wall_end_ns"] = str(time.time_ns())
         try:
+            for topic, data in self._before_clock:  # no /clock ever came: at 0, as they were
+                self._write(topic, 0, data)
+            self._before_clock.clear()
             if self.tf and not self.tf_external and not self.failure:
                 for topic, data in self._tf.flush():  # the last joint state's
                     write_tf(self.writer, self._tf, topic, self.get_clock().now().nanoseconds,

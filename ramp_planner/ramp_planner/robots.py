@@ -156,8 +156,9 @@ def _mirror_partners(model: pin.Model, limbs: dict[str, Limb], stance: np.ndarra
     the robot has one: the limb of as many joints whose joint origins and stance gripper, in
     the base frame at the stance, are this limb's with y negated, and whose links weigh the
     same (HubRobo's lf and rf). What is mirrored is a start for an optimiser
-    (LrstWarmStart.reflected), so inertias and limits are not compared. A free-flying
-    base (the planar one's swing frame has no side axis to reflect)."""
+    (LrstWarmStart.mirrored), so inertias and limits are not compared. For a free-flying
+    base only (q's first 7 entries; a planar robot's swing frame has no side axis to
+    reflect: Robot gives it none)."""
     data = model.createData()
     q = stance.copy()
     q[:7] = [0, 0, 0, 0, 0, 0, 1]  # the base at the origin: world is its frame
