@@ -129,16 +129,18 @@ class Recorder(Node):
                 if len(self._before_clock) >= MAX_BEFORE_CLOCK:  # no simulator: as they are
                     self.get_logger().warning("use_sim_time is true and no /clock has come: "
                                               "recording at time 0", once=True)
-                    for early_topic, early in self._before_clock:
-                        self._write(early_topic, 0, early)
-                    self._before_clock.clear()
+                    self._write_before_clock(0)
                 return
-            for early_topic, early in self._before_clock:
-                self._write(early_topic, now, early)
-            self._before_clock.clear()
+            self._write_before_clock(now)
             self._write(topic, now, data)
         except OSError as exc:
             self._failed(exc)
+
+    def _write_before_clock(self, now: int) -> None:
+        """The messages held for the first /clock, in order, at log time ``now``."""
+        for topic, data in self._before_clock:
+            self._write(topic, now, data)
+        self._before_clock.clear()
 
     def _write(self, topic: str, now: int, data: bytes) -> None:
         """One message into the bag at log time ``now``, and the transforms it completes."""
@@ -179,9 +181,7 @@ class Recorder(Node):
         """Finalise the bag (run_node calls it on SIGINT or SIGTERM, the context still up)."""
         self.writer.custom_data["wall_end_ns"] = str(time.time_ns())
         try:
-            for topic, data in self._before_clock:  # no /clock ever came: at 0, as they were
-                self._write(topic, 0, data)
-            self._before_clock.clear()
+            self._write_before_clock(0)  # no /clock ever came: at 0, as they were
             if self.tf and not self.tf_external and not self.failure:
                 for topic, data in self._tf.flush():  # the last joint state's
                     write_tf(self.writer, self._tf, topic, self.get_clock().now().nanoseconds,
