@@ -42,7 +42,7 @@ demo: setup
 		--domain auto
 
 test: setup
-	$(VENV)/bin/python -m pytest test
+	$(VENV)/bin/python -m pytest -n auto --dist loadfile test
 
 bench: setup
 	$(VENV)/bin/python -m ramp_bringup_scripts.bench

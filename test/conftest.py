@@ -3,13 +3,27 @@ import os
 
 import pytest
 
-# A private DDS domain per test run, discovery on this host only: parallel runs and other
-# machines never see each other's topics. Set before any test imports rclpy.
-# (An exported ROS_DOMAIN_ID is overridden on purpose: tests never join a live system.)
-os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+from ramp_bringup_scripts import domains  # (rclpy reads the domain at init, not at import)
+from ramp_planner.robots import load_robot
 
-from ramp_planner.robots import load_robot  # noqa: E402
+
+def _own_domain() -> int:
+    """A DDS domain of this test process's own, held by its host-wide lock (domains.claim)
+    until the process ends: another pytest worker, or a run started with --domain auto (ours
+    or a test's), never takes it, even while no node of ours is on it."""
+    start = 1 + os.getpid() % 100
+    for k in range(domains.MAX_DOMAIN_ID):
+        domain = 1 + (start - 1 + k) % domains.MAX_DOMAIN_ID
+        if domains.claim(domain):
+            return domain
+    raise RuntimeError("every ROS domain id on this host is held")
+
+
+# A private DDS domain per test process, discovery on this host only: parallel runs and
+# other machines never see each other's topics. Set before any test initialises rclpy.
+# (An exported ROS_DOMAIN_ID is overridden on purpose: tests never join a live system.)
+os.environ["ROS_DOMAIN_ID"] = str(_own_domain())
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 
 @pytest.fixture(scope="session")

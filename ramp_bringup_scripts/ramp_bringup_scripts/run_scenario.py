@@ -158,13 +158,13 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
     from .report import run_report
     from .summary import SETTLE_S, summarize
     check_sections(scenario)
+    if out.is_dir() and any(out.iterdir()):  # refused before the domain's 2 s look
+        raise FileExistsError(f"run folder {out} is not empty")
     domain = domains.current() if domain is None else domain
     domains.check_free(domain)  # before anything of ours is on it
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     log(f"  {scenario.name}: on ROS_DOMAIN_ID {domain}")
     out.mkdir(parents=True, exist_ok=True)
-    if any(out.iterdir()):
-        raise FileExistsError(f"run folder {out} is not empty")
     sim = {k: v for k, v in scenario.sim.items()}
     if real_time_factor is not None:
         sim["real_time_factor"] = real_time_factor
