@@ -258,8 +258,8 @@ def test_the_bag_carries_transforms_of_the_simulated_robot(run_dir, dual_arm):
     """rosbags decodes every /tf and /tf_static message; chained from world, the transforms
     put each gripper where Pinocchio's forward kinematics of the joint states and odom of
     the same stamp puts it (or, where the bag lacks that odom, the latest before it, as the
-    recorder's rule is; a joint state before the bag's first odom has no base transform:
-    the recorder's odom subscription can match after its joint states'), to 1e-6 m; the
+    recorder's rule is; a joint state before the bag's first odom takes that first one: the
+    recorder's odom subscription can match after its joint states'), to 1e-6 m; the
     robot's Foxglove layout names only topics the bag has."""
     from ramp_bringup_scripts.foxglove import layout, layout_topics
     msgs = read(run_dir / "bag")
@@ -276,14 +276,11 @@ def test_the_bag_carries_transforms_of_the_simulated_robot(run_dir, dual_arm):
     checked = 0
     first_odom = min(odom)
     for msg in moving:
-        when = {stamp(ts.header) for ts in msg.transforms}
-        assert len(when) == 1
-        if when.pop() < first_odom:
-            assert "base_link" not in {ts.child_frame_id for ts in msg.transforms}
-    later = [m for m in moving if stamp(m.transforms[0].header) >= first_odom]
-    for msg in later[::max(1, len(later) // 12)]:
+        assert len({stamp(ts.header) for ts in msg.transforms}) == 1
+    early = [m for m in moving if stamp(m.transforms[0].header) < first_odom]
+    for msg in early + moving[::max(1, len(moving) // 12)]:
         when = stamp(msg.transforms[0].header)
-        js, pose = by_stamp[when], odom[max(s for s in odom if s <= when)]
+        js, pose = by_stamp[when], odom[max((s for s in odom if s <= when), default=first_odom)]
         q = dual_arm.stance_q()
         for name, value in zip(js.name, js.position):
             chain = next(c for c in dual_arm.limbs.values() if name in c.joint_names)

@@ -141,10 +141,14 @@ def test_bag_tf_adds_transforms_rosbags_decodes_them(tmp_path, hubrobo, order):
 
 
 @pytest.mark.parametrize("order", ["odom_first", "odom_late"])
-def test_a_joint_state_whose_odom_never_comes_takes_the_one_before(tmp_path, hubrobo, order):
+@pytest.mark.parametrize("lost, source", [((2,), [0, 1, 1, 3, 4]), ((0, 1), [2, 2, 2, 3, 4])])
+def test_a_joint_state_whose_odom_never_comes_takes_the_one_before(tmp_path, hubrobo, order,
+                                                                    lost, source):
     """Tick 2's odom is lost: its /tf goes out (no joint state is dropped) with tick 1's
-    base, and tick 3's with its own again."""
-    qs = run_bag(tmp_path / "in", hubrobo, order=order, lost=(2,))
+    base, and tick 3's with its own again. The first two ticks' odoms lost (a recorder whose
+    odom subscription matched late): their /tf carry the first odom's base, the nearest
+    known, and no joint state's transforms lack the base."""
+    qs = run_bag(tmp_path / "in", hubrobo, order=order, lost=lost)
     assert bag_main(["tf", str(tmp_path / "in"), "--out", str(tmp_path / "out")]) == 0
     moving = [m for t, m in decoded(tmp_path / "out") if t == "/tf"]
     assert len(moving) == len(qs)
@@ -153,8 +157,8 @@ def test_a_joint_state_whose_odom_never_comes_takes_the_one_before(tmp_path, hub
         ts = next(ts for ts in msg.transforms if ts.header.frame_id == "world")
         return np.array([ts.transform.translation.x, ts.transform.translation.y,
                          ts.transform.translation.z])
-    for k, source in enumerate([0, 1, 1, 3, 4]):
-        assert np.allclose(base(moving[k]), hubrobo.base_placement(qs[source]).translation,
+    for k, tick in enumerate(source):
+        assert np.allclose(base(moving[k]), hubrobo.base_placement(qs[tick]).translation,
                            atol=1e-12)
 
 
