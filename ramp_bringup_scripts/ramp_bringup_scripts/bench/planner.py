@@ -15,6 +15,7 @@ import statistics
 import time
 import warnings
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import casadi as ca
 import nlopt
@@ -27,6 +28,7 @@ from ramp_planner.robots import load_robot
 from ramp_planner.symbolic import SymbolicLimb, base_pose, rest_mass_moment
 
 CYCLE_RUNS = 3  # crawl cycles planned for plan_cycle_ms
+WARM_CYCLE_RUNS = 5  # pairs of one and two cycles planned for plan_cycle_ms_warm
 
 
 def _fd(x, dt):
@@ -229,12 +231,31 @@ WARM_RUNS = 5
 WARM_REPEATS = 21
 
 
-def warm_vs_bobyqa(hub, gait, weights) -> tuple[tuple[float, float], tuple[float, float]]:
-    """The lh swing of the second crawl cycle, started from the first cycle's optimum (a cold
-    solve's) re-expressed for it (lrst.LrstWarmStart), and of the third, started from the
-    second's (the steady state of a gait), each by the SQP
-    and by BOBYQA from that same point: of both, (BOBYQA's time over the SQP's, the same
-    with the SQP's time inside the planner's calls)."""
+class WarmSwing(NamedTuple):
+    """One warm-started swing, by both solvers from the same point (_warm_swing)."""
+
+    limb: str
+    sqp_s: float  # the median back to back
+    planner_s: float  # the median inside the planner's calls
+    bobyqa_s: float  # the median of its runs
+
+
+class WarmRatios(NamedTuple):
+    """BOBYQA's time over the SQP's for one cycle's warm swings (warm_vs_bobyqa): over all
+    its swings (their summed times), inside the planner's calls, and lh's alone."""
+
+    all_swings: float
+    in_planner: float
+    lh: float
+
+
+def warm_vs_bobyqa(hub, gait, weights) -> tuple[WarmRatios, WarmRatios]:
+    """Every leg's swing of the second crawl cycle, started from the first cycle's optimum
+    (a cold or mirrored solve's) re-expressed for it (lrst.LrstWarmStart), and of the
+    third, started from the second's (the steady state of a gait), each by the SQP and by
+    BOBYQA from that same point: the ratios of the second cycle, then of the third. The
+    cycle's sum over its four swings, so that no one swing's BOBYQA path (whose evaluations
+    move by a third with the smallest change of its problem) decides it."""
     runs = []
     original = plan.lrst_swing
     for _ in range(WARM_RUNS):
@@ -252,12 +273,23 @@ def warm_vs_bobyqa(hub, gait, weights) -> tuple[tuple[float, float], tuple[float
                 plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, cycles=3)
         finally:
             plan.lrst_swing = original
-        runs.append([c for c in calls if c[0][2] == "lh"])
-    return tuple(_warm_swing([run[cycle - 1] for run in runs], weights, cycle)
-                 for cycle in (2, 3))
+        runs.append(calls)
+    limbs = list(dict.fromkeys(c[0][2] for c in runs[0]))  # in the gait's order
+    ratios = []
+    for cycle in (2, 3):
+        swings = [_warm_swing([[c for c in run if c[0][2] == limb][cycle - 1] for run in runs],
+                              weights, cycle) for limb in limbs]
+        sqp, planner = sum(w.sqp_s for w in swings), sum(w.planner_s for w in swings)
+        bob = sum(w.bobyqa_s for w in swings)
+        lh = next(w for w in swings if w.limb == "lh")
+        ratios.append(WarmRatios(bob / sqp, bob / planner, lh.bobyqa_s / lh.sqp_s))
+        print(f"  cycle {cycle}'s {len(swings)} warm swings: SQP {sqp * 1e3:.2f} ms "
+              f"({planner * 1e3:.2f} ms inside the planner's calls), BOBYQA {bob * 1e3:.2f} ms: "
+              f"{bob / sqp:.2f}x ({bob / planner:.2f}x inside the planner)")
+    return ratios[0], ratios[1]
 
 
-def _warm_swing(calls, weights, cycle: int) -> tuple[float, float]:
+def _warm_swing(calls, weights, cycle: int) -> WarmSwing:
     args, kwargs, res = calls[0]
     robot, q, limb, goal, height, period = args[:6]
     start, warm = kwargs["start"], kwargs["warm"]
@@ -273,8 +305,8 @@ def _warm_swing(calls, weights, cycle: int) -> tuple[float, float]:
     bob = lrst.score_swing(robot, q, limb, lrst.BezierSwing(
         bezier.lrst_control_points(start, goal, run.x[:3], run.x[3:]), period), height, weights)
     moved = np.abs(np.r_[res.swing.points[3], res.swing.points[4]] - x_warm[:6]).max()
-    origin = "the first's optimum (cold)" if cycle == 2 else "the second's"
-    print(f"  warm start (cycle {cycle}'s lh from {origin}): SQP "
+    origin = "the first's optimum" if cycle == 2 else "the second's"
+    print(f"  warm start (cycle {cycle}'s {limb} from {origin}): SQP "
           f"{t_sqp * 1e3:.2f} ms (median of {WARM_REPEATS}; inside the planner's calls "
           f"{t_planner * 1e3:.2f} ms, median of {len(calls)}), "
           f"{res.iterations} iteration(s), cost {res.cost:.6f}, moved "
@@ -282,7 +314,7 @@ def _warm_swing(calls, weights, cycle: int) -> tuple[float, float]:
           f"initial radius {WARM_RADIUS_M * 1e3:g} mm: {run.evaluations} evaluations, "
           f"{t_bob * 1e3:.2f} ms, cost {bob['cost']:.6f}: {t_bob / t_sqp:.2f}x "
           f"({t_bob / t_planner:.2f}x inside the planner)")
-    return t_bob / t_sqp, t_bob / t_planner
+    return WarmSwing(limb, t_sqp, t_planner, t_bob)
 
 
 def _median_solve(robot, q, limb, goal, height, period, start, solver, terrain=None,
@@ -363,8 +395,7 @@ def run() -> dict:
           f"{bob.evaluations} ({bob.seconds * 1e3:.1f} ms): twice its speed leaves "
           f"{bob.seconds / 2 / per_iteration:.1f} iterations at this cost; cost "
           f"{sqp.cost:.5f} against BOBYQA's {bob_cost:.5f}")
-    (warm_first, _), (warm_speedup, warm_in_planner) = warm_vs_bobyqa(hub, gait,
-                                                                      lrst.LrstWeights())
+    warm_first, warm = warm_vs_bobyqa(hub, gait, lrst.LrstWeights())
     tick = md_tick_us(hub)
     print(f"MD tick (HubRobo, 1 swing + 3 support legs): {tick:.1f} us")
     with warnings.catch_warnings():
@@ -400,20 +431,26 @@ def run() -> dict:
             tic = time.perf_counter()
             pr = plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, terrain=rough)
             rough_cycles.append(time.perf_counter() - tic)
-        # the steady state: a second cycle, its swings warm-started from the first's
-        # (two cycles' time less one's)
-        doubles = {}
+        # the steady state: a second cycle, its swings warm-started from the first's (two
+        # cycles' time less one's, planned back to back: the median of those differences,
+        # not of medians taken minutes apart, which the machine's drift made negative)
+        seconds = {}
         for name, terrain in (("flat", None), ("rough", rough)):
-            walls = []
-            for _ in range(CYCLE_RUNS):
-                tic = time.perf_counter()
-                plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, cycles=2, terrain=terrain)
-                walls.append(time.perf_counter() - tic)
-            doubles[name] = statistics.median(walls)
+            diffs = []
+            for _ in range(WARM_CYCLE_RUNS):
+                walls = []
+                for cycles_n in (1, 2):
+                    tic = time.perf_counter()
+                    plan.plan_crawl(hub, gait, method="ramp", alpha=0.5, cycles=cycles_n,
+                                    terrain=terrain)
+                    walls.append(time.perf_counter() - tic)
+                diffs.append(walls[1] - walls[0])
+            seconds[name] = statistics.median(diffs)
+            print(f"a second crawl cycle ({name}), warm-started from the first: median "
+                  f"{seconds[name] * 1e3:.0f} ms of {', '.join(f'{d * 1e3:.0f}' for d in diffs)}"
+                  " (two cycles less one, back to back)")
     cycle, rough_cycle = statistics.median(cycles), statistics.median(rough_cycles)
-    warm_cycle, warm_rough = doubles["flat"] - cycle, doubles["rough"] - rough_cycle
-    print(f"a second crawl cycle, warm-started from the first: {warm_cycle * 1e3:.0f} ms flat, "
-          f"{warm_rough * 1e3:.0f} ms rough (two cycles' median less one's)")
+    warm_cycle, warm_rough = seconds["flat"], seconds["rough"]
     print(f"crawl cycle (ramp, alpha 0.5, {len(p.t)} ticks): median {cycle * 1e3:.0f} ms of "
           f"{', '.join(f'{c * 1e3:.0f}' for c in cycles)} (first run {first * 1e3:.0f} ms); "
           f"LRST solves {', '.join(f'{s * 1e3:.0f}' for s in solves)} ms; "
@@ -433,9 +470,10 @@ def run() -> dict:
             "lrst_cost_ratio_vs_bobyqa": sqp.cost / bob_cost,
             "lrst_ipopt_speedup_vs_bobyqa": ipopt_speedup, "lrst_speedup_bound_ipopt": bound,
             "lrst_sqp_converged": sqp_converged,
-            "lrst_warm_speedup_vs_bobyqa": warm_speedup,
-            "lrst_warm_speedup_vs_bobyqa_in_planner": warm_in_planner,
-            "lrst_warm_speedup_vs_bobyqa_cycle2": warm_first,
+            "lrst_warm_speedup_vs_bobyqa": warm.all_swings,
+            "lrst_warm_speedup_vs_bobyqa_in_planner": warm.in_planner,
+            "lrst_warm_speedup_vs_bobyqa_cycle2": warm_first.all_swings,
+            "lrst_warm_speedup_vs_bobyqa_lh": warm.lh,
             "lrst_solve_ms_median": statistics.median(solves) * 1e3, "md_tick_us": tick,
             "plan_cycle_ms": cycle * 1e3, "plan_cycle_ms_rough": rough_cycle * 1e3,
             "plan_cycle_ms_no_mirror": cold_cycle * 1e3,
