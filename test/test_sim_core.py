@@ -510,8 +510,9 @@ def test_the_joint_efforts_follow_the_robot_s_control_law(robot_name):
 
 
 def test_a_gripper_command_takes_effect_at_the_next_step(hubrobo):
-    """A release drops the limb's force at once; a grasp anchors where the gripper is, at
-    rest: the next step feels no force there, the one after the spring-damper law."""
+    """A release drops the limb's force at once; a grasp anchors where the gripper is, moved
+    by the ground's last push on it over k (the open gripper touches the ground here), its
+    damper at rest: the next step feels that push, the one after the spring-damper law."""
     p = SimParams(gravity=0.0)
     sim = Simulator(hubrobo, p)
     kicked(sim, seed=4, scale=0.002)  # loads the springs, detaches nothing
@@ -521,15 +522,17 @@ def test_a_gripper_command_takes_effect_at_the_next_step(hubrobo):
     assert np.all(sim.forces[0] == 0.0)
     sim.step(3)
     assert np.all(sim.forces[0] == 0.0) and np.abs(sim.forces[1:]).max() > 1e-3
-    anchor = gripper_points(hubrobo, sim.q)[0]
+    point, push = gripper_points(hubrobo, sim.q)[0], sim.ground_forces[0].copy()
+    assert push[2] > 1e-4
+    anchor = point + push / p.contact_stiffness
     assert sim.command_gripper("lf", True)
     sim.step()
-    np.testing.assert_allclose(sim.forces[0], 0.0, atol=1e-9)  # (k a + c a - (k + c) a)
+    np.testing.assert_allclose(sim.forces[0], push, atol=1e-9)  # (k a + c p - (k + c) p)
     q_before = sim.q.copy()
     sim.step()
     pt = gripper_points(hubrobo, q_before)[0]
     np.testing.assert_allclose(sim.forces[0], -p.contact_stiffness * (pt - anchor)
-                               - p.contact_damping * (pt - anchor) / sim.dt, atol=1e-9)
+                               - p.contact_damping * (pt - point) / sim.dt, atol=1e-9)
     assert np.abs(sim.forces[0]).max() > 1e-4
 
 

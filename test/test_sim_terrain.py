@@ -3,7 +3,7 @@ own normal, checked against the terrain's own queries; a leg (its gripper, its k
 into the ground stopping on it, with the static balance of its joints against the ground's
 force through an independent Jacobian; the penalty contact's energy; the ground's friction
 (its stick spring and Coulomb cone, a leg dragged along the ground, the energy it takes);
-the same seed giving
+a grasp taking the ground's force over without a jump; the same seed giving
 the same ground in the simulator and in a fresh load; the sim_bridge node's terrain
 parameter and its latched terrain topics over real DDS (its installed executable, a late
 subscriber), and its refusal of a bad terrain."""
@@ -366,6 +366,42 @@ def test_a_leg_dragged_along_the_ground_slides_on_friction_s_cone_or_sticks(hubr
     else:
         assert 0.5 < across < mu * force[2] and moved < 0.001
         assert_static_balance(sim, 0, "lf")
+
+
+def test_a_grasp_carries_the_ground_s_force_on_without_a_jump(hubrobo):
+    """HubRobo's open lf gripper pressed 2 cm into flat ground and dragged 2 cm along it (mu
+    1: it sticks, the ground pushes and holds it), at rest, then grasped: the grasp's spring
+    takes the ground's force over (anchor p + F / k), so the energy is the same just after
+    the grasp as before it (the ground's springs' then the grasp's, to rounding), the
+    gripper's force a step later is the ground's of before, and the leg, still pressing,
+    does not move the gripper. With the spring unstretched the force fell to zero and the
+    gripper moved by about the ground's depth (1 mm)."""
+    sim = Simulator(hubrobo, SimParams(gravity=0.0, holding_force=50.0, ground_friction=1.0),
+                    terrain=Flat())
+    sim.command_gripper("lf", False)
+    foot = sim.dyn.P[0].copy()
+    goal = sim.joint_positions()
+    for target in (foot - [0.0, 0.0, 0.02], foot + [0.02, 0.0, -0.02]):
+        goal[:3] = limbs_ik_world(hubrobo, sim.q, {"lf": target})["lf"]
+        assert sim.set_trajectory(hubrobo.joint_names, [sim.t + 0.5], [goal.copy()],
+                                  [np.zeros(12)])
+        sim.step(int(SETTLED / sim.dt))
+    sim.step(int(5.0 / sim.dt))  # at rest to 1e-9 m/s (the ground's damper idle)
+    assert np.abs(sim.v).max() < 1e-8
+    sim.dyn.update_kinematics()
+    before, pressed, energy = sim.ground_forces[0].copy(), sim.dyn.P[0].copy(), sim.energy()
+    assert before[2] > 0.5 and np.hypot(before[0], before[1]) > 0.1  # pushed and held
+    assert sim.command_gripper("lf", True)
+    assert sim.states["lf"] == GripperState.GRASPING
+    np.testing.assert_allclose(sim.contacts.anchor[0],
+                               pressed + before / sim.params.contact_stiffness, atol=1e-12)
+    assert sim.energy() == pytest.approx(energy, rel=1e-9)
+    sim.step(1)
+    np.testing.assert_allclose(sim.surface_forces[0], before, rtol=1e-6)
+    sim.step(int(0.5 / sim.dt))
+    sim.dyn.update_kinematics()
+    assert np.linalg.norm(sim.dyn.P[0] - pressed) < 1e-7
+    np.testing.assert_allclose(sim.surface_forces[0], before, rtol=1e-6)
 
 
 def test_friction_only_takes_energy_out(hubrobo):

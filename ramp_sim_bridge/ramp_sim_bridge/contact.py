@@ -119,9 +119,16 @@ class ContactSet:
         """Signed distance of a point from the surface (positive above it)."""
         return float(self.surface.distance(np.reshape(p, (1, 3)))[0])
 
-    def grasp(self, i: int, p: np.ndarray, rotation: np.ndarray | None = None) -> bool:
+    def grasp(self, i: int, p: np.ndarray, rotation: np.ndarray | None = None,
+              force: np.ndarray | None = None) -> bool:
         """Close gripper i at point p if it is within its grasp tolerance of the surface;
-        the grasp's normal is the surface's there.
+        the grasp's normal is the surface's there. ``force``: what the surface applied to
+        the gripper as it closes (the ground's push and friction's hold on an open gripper
+        that touches it), carried into the grasp: its spring starts stretched by force / k
+        (anchor p + force / k), so that the gripper's force does not jump at the grasp (an
+        unstretched spring dropped the push at once, and the leg, still pressing, moved the
+        gripper until the spring held it). The ground's spring has the grasp's k, so on a
+        gripper at rest the anchor is where the push began: on the surface.
 
         Returns False (state unchanged) when it is too far. Grasping an already grasping
         gripper keeps its anchor. A bolted limb grasps wherever it is.
@@ -136,10 +143,11 @@ class ContactSet:
         else:
             self.normals[i] = self.normal
         self._pull_dirs[3 * i:3 * i + 3, i] = -self.normals[i]
-        self.anchor[i] = p
+        self.anchor[i] = p if force is None else p + np.asarray(force, dtype=float) / self.k
         if rotation is not None:
             self.anchor_rotation[i] = rotation
         self._set(i, GripperState.GRASPING)
+        self._g[i] = self._ka[i] + self._c[i] * p  # the damper's last position: p, at rest
         return True
 
     def release(self, i: int) -> None:
@@ -155,7 +163,7 @@ class ContactSet:
         self._kc[i] = (self.k + c) if on else 0.0
         self._c[i] = c if on else 0.0
         self._ka[i] = self.k * self.anchor[i] if on else 0.0
-        self._g[i] = self._ka[i] + self._c[i] * self.anchor[i]  # at rest at the grasp point
+        self._g[i] = self._ka[i] + self._c[i] * self.anchor[i]  # (a grasp's: grasp() sets it)
         self._hold[i] = float(self.holding_force[i]) if on and not self.bolted[i] else np.inf
         self._min_hold = min(self._hold)  # one comparison tells whether any grip may fail
         self.version += 1

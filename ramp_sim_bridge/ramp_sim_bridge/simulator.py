@@ -368,7 +368,8 @@ class Simulator:
         c, limb = self.contacts, self.limbs[i]
         self.dyn.update_kinematics()
         p = self.dyn.P[i].copy()
-        if c.grasp(i, p, self.dyn.R[i].copy()):
+        # the ground's last force on the open gripper, carried into the grasp (contact.grasp)
+        if c.grasp(i, p, self.dyn.R[i].copy(), force=self.ground.force[i].copy()):
             self.ground.exclude(c.grasping)
             self.emit(EventKind.GRASPED, limb=limb, point=p.round(6).tolist())
             return True
