@@ -382,11 +382,13 @@ def test_a_detached_support_stops_the_stepping(probe, tmp_path):
                                       "holding_force:=0.02"))
         procs.start("planner", run(PLANNER, "robot:=hubrobo", "method:=bl",
                                    "use_sim_time:=true", "holding_force:=0.02"))
-        probe.wait_for(lambda: any(e["kind"] == "hold" for e in probe.events),
-                       "the planner's hold", procs=procs)
-    kinds = [e["kind"] for e in probe.events]
-    assert kinds.index("detached") < kinds.index("hold")
+        # both: the two nodes' events reach the probe each as its publisher matched (a
+        # transient-local history), so the simulator's may arrive after the planner's
+        probe.wait_for(lambda: {"detached", "hold"} <= {e["kind"] for e in probe.events},
+                       "the detachment and the planner's hold", procs=procs)
+    detached = next(e for e in probe.events if e["kind"] == "detached")
     hold = next(e for e in probe.events if e["kind"] == "hold")
+    assert detached["t"] <= hold["t"], probe.events  # (both on simulation time)
     assert "detached" in hold["reason"]
 
 
