@@ -510,9 +510,10 @@ def test_the_joint_efforts_follow_the_robot_s_control_law(robot_name):
 
 
 def test_a_gripper_command_takes_effect_at_the_next_step(hubrobo):
-    """A release drops the limb's force at once; a grasp anchors where the gripper is, moved
-    by the ground's last push on it over k (the open gripper touches the ground here), its
-    damper at rest: the next step feels that push, the one after the spring-damper law."""
+    """A release drops the limb's force at once; a grasp anchors where the ground's spring on
+    the open gripper is relaxed (it touches the ground here: the point moved up onto the
+    plane z = 0), its damper at rest: the next step feels that spring's push, k times the
+    depth, the one after the spring-damper law."""
     p = SimParams(gravity=0.0)
     sim = Simulator(hubrobo, p)
     kicked(sim, seed=4, scale=0.002)  # loads the springs, detaches nothing
@@ -522,12 +523,13 @@ def test_a_gripper_command_takes_effect_at_the_next_step(hubrobo):
     assert np.all(sim.forces[0] == 0.0)
     sim.step(3)
     assert np.all(sim.forces[0] == 0.0) and np.abs(sim.forces[1:]).max() > 1e-3
-    point, push = gripper_points(hubrobo, sim.q)[0], sim.ground_forces[0].copy()
-    assert push[2] > 1e-4
-    anchor = point + push / p.contact_stiffness
+    point = gripper_points(hubrobo, sim.q)[0]
+    assert point[2] < -1e-7 and sim.ground_forces[0][2] > 0.0  # pressed into the ground
+    anchor = point * [1.0, 1.0, 0.0]  # on the plane (frictionless: no tie)
     assert sim.command_gripper("lf", True)
     sim.step()
-    np.testing.assert_allclose(sim.forces[0], push, atol=1e-9)  # (k a + c p - (k + c) p)
+    np.testing.assert_allclose(sim.forces[0], [0.0, 0.0, -p.contact_stiffness * point[2]],
+                               atol=1e-9)  # (k a + c p - (k + c) p)
     q_before = sim.q.copy()
     sim.step()
     pt = gripper_points(hubrobo, q_before)[0]

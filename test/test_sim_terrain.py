@@ -368,11 +368,13 @@ def test_a_leg_dragged_along_the_ground_slides_on_friction_s_cone_or_sticks(hubr
         assert_static_balance(sim, 0, "lf")
 
 
-def test_a_grasp_carries_the_ground_s_force_on_without_a_jump(hubrobo):
+@pytest.mark.parametrize("moving", [False, True])
+def test_a_grasp_takes_the_ground_s_springs_over_without_a_jump(hubrobo, moving):
     """HubRobo's open lf gripper pressed 2 cm into flat ground and dragged 2 cm along it (mu
-    1: it sticks, the ground pushes and holds it), at rest, then grasped: the grasp's spring
-    takes the ground's force over (anchor p + F / k), so the energy is the same just after
-    the grasp as before it (the ground's springs' then the grasp's, to rounding), the
+    1: it sticks, the ground pushes and holds it), then grasped, at rest or halfway through
+    the drag: the grasp's spring is anchored where the ground's springs are relaxed (on the
+    surface, at the friction tie), so the energy just after the grasp is the same as before
+    it, to rounding, at any speed (the ground's springs' then the grasp's). At rest the
     gripper's force a step later is the ground's of before, and the leg, still pressing,
     does not move the gripper. With the spring unstretched the force fell to zero and the
     gripper moved by about the ground's depth (1 mm)."""
@@ -385,17 +387,23 @@ def test_a_grasp_carries_the_ground_s_force_on_without_a_jump(hubrobo):
         goal[:3] = limbs_ik_world(hubrobo, sim.q, {"lf": target})["lf"]
         assert sim.set_trajectory(hubrobo.joint_names, [sim.t + 0.5], [goal.copy()],
                                   [np.zeros(12)])
-        sim.step(int(SETTLED / sim.dt))
-    sim.step(int(5.0 / sim.dt))  # at rest to 1e-9 m/s (the ground's damper idle)
-    assert np.abs(sim.v).max() < 1e-8
+        sim.step(int((0.25 if moving and target[0] != foot[0] else SETTLED) / sim.dt))
+    if not moving:
+        sim.step(int(5.0 / sim.dt))  # at rest to 1e-9 m/s (the ground's damper idle)
+        assert np.abs(sim.v).max() < 1e-8
     sim.dyn.update_kinematics()
     before, pressed, energy = sim.ground_forces[0].copy(), sim.dyn.P[0].copy(), sim.energy()
     assert before[2] > 0.5 and np.hypot(before[0], before[1]) > 0.1  # pushed and held
+    assert sim.ground.anchored[0]
+    tie = sim.ground.anchor[0]
     assert sim.command_gripper("lf", True)
     assert sim.states["lf"] == GripperState.GRASPING
-    np.testing.assert_allclose(sim.contacts.anchor[0],
-                               pressed + before / sim.params.contact_stiffness, atol=1e-12)
+    # on the surface, at the friction tie (the plane z = 0)
+    np.testing.assert_allclose(sim.contacts.anchor[0], [tie[0], tie[1], 0.0], atol=1e-12)
     assert sim.energy() == pytest.approx(energy, rel=1e-9)
+    if moving:
+        assert np.linalg.norm(sim.v) > 1e-3
+        return
     sim.step(1)
     np.testing.assert_allclose(sim.surface_forces[0], before, rtol=1e-6)
     sim.step(int(0.5 / sim.dt))

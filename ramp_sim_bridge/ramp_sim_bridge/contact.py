@@ -120,15 +120,15 @@ class ContactSet:
         return float(self.surface.distance(np.reshape(p, (1, 3)))[0])
 
     def grasp(self, i: int, p: np.ndarray, rotation: np.ndarray | None = None,
-              force: np.ndarray | None = None) -> bool:
+              anchor: np.ndarray | None = None) -> bool:
         """Close gripper i at point p if it is within its grasp tolerance of the surface;
-        the grasp's normal is the surface's there. ``force``: what the surface applied to
-        the gripper as it closes (the ground's push and friction's hold on an open gripper
-        that touches it), carried into the grasp: its spring starts stretched by force / k
-        (anchor p + force / k), so that the gripper's force does not jump at the grasp (an
-        unstretched spring dropped the push at once, and the leg, still pressing, moved the
-        gripper until the spring held it). The ground's spring has the grasp's k, so on a
-        gripper at rest the anchor is where the push began: on the surface.
+        the grasp's normal is the surface's there. ``anchor``: where its spring is relaxed
+        (default p). The simulator passes where the ground's springs on the open gripper
+        are relaxed (ground_contact.GroundContact.rest_point: on the surface, at its
+        friction tie), so that the grasp takes their force and energy over without a jump
+        (an unstretched spring dropped the ground's push at once, and the leg, still
+        pressing, moved the gripper until the spring held it). The damper starts at rest at
+        p.
 
         Returns False (state unchanged) when it is too far. Grasping an already grasping
         gripper keeps its anchor. A bolted limb grasps wherever it is.
@@ -143,7 +143,7 @@ class ContactSet:
         else:
             self.normals[i] = self.normal
         self._pull_dirs[3 * i:3 * i + 3, i] = -self.normals[i]
-        self.anchor[i] = p if force is None else p + np.asarray(force, dtype=float) / self.k
+        self.anchor[i] = p if anchor is None else anchor
         if rotation is not None:
             self.anchor_rotation[i] = rotation
         self._set(i, GripperState.GRASPING)

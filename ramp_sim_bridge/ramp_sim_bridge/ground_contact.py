@@ -196,6 +196,23 @@ class GroundContact:
         self.anchor[index] = anchor
         return f_t
 
+    def rest_point(self, row: int, p) -> np.ndarray:
+        """Where the ground's springs on point ``row`` at ``p`` (3,) are relaxed: p moved out
+        along the normal by its depth, if it is below the surface, and back across the
+        normal by its friction tie's stretch u, if it is tied. k (rest - p) is their force
+        at p (the dampers' aside), and 1/2 k |rest - p|^2 their energy: a grasp anchored
+        there takes both over (contact.ContactSet.grasp)."""
+        p = np.array(p, dtype=float)
+        d, n = self.surface.distance_normal(p[None])
+        d, n = float(d[0]), n[0]
+        if d >= 0.0:
+            return p
+        rest = p - d * n
+        if self.anchored[row]:
+            u = p - self.anchor[row]
+            rest -= u - (u @ n) * n
+        return rest
+
     def energy(self) -> float:
         """The penalty springs' energy (J), 1/2 k d^2 over the points below the surface (the
         spring's potential: exact on a plane; on a height field to first order in the

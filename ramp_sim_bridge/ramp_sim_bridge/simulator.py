@@ -368,8 +368,9 @@ class Simulator:
         c, limb = self.contacts, self.limbs[i]
         self.dyn.update_kinematics()
         p = self.dyn.P[i].copy()
-        # the ground's last force on the open gripper, carried into the grasp (contact.grasp)
-        if c.grasp(i, p, self.dyn.R[i].copy(), force=self.ground.force[i].copy()):
+        # the ground's springs on the open gripper taken over by the grasp's (contact.grasp)
+        anchor = None if c.bolted[i] else self.ground.rest_point(i, p)
+        if c.grasp(i, p, self.dyn.R[i].copy(), anchor=anchor):
             self.ground.exclude(c.grasping)
             self.emit(EventKind.GRASPED, limb=limb, point=p.round(6).tolist())
             return True
