@@ -26,11 +26,18 @@ def occupied():
 
 
 def test_a_busy_domain_is_refused_naming_what_is_on_it(occupied):
+    """... and the refusal keeps a claim this process held before (this test process's own
+    domain, conftest.py's): another process still cannot take it."""
+    import sys
     nodes, names = domains.occupants(occupied)
     assert "sim_bridge" in nodes and "/ramp/events" in names
     with pytest.raises(domains.DomainBusy, match=rf"ROS_DOMAIN_ID {occupied} is in use.*"
                        r"sim_bridge.*--domain auto"):
         domains.check_free(occupied)
+    other = subprocess.run([sys.executable, "-c", "from ramp_bringup_scripts import domains; "
+                            f"print(domains.claim({occupied}))"],
+                           capture_output=True, text=True, timeout=60)
+    assert other.stdout.strip() == "False", other.stderr
 
 
 def test_auto_passes_over_a_busy_domain(occupied):
@@ -74,13 +81,13 @@ def test_a_domain_another_process_holds_is_passed_over_and_refused():
     and is free again once that process is killed."""
     import signal
     import sys
-    domain = 150 + os.getpid() % 50
+    # the holder takes a free one itself (a fixed one may be another worker's or run's)
     holder = subprocess.Popen([sys.executable, "-c",
                                "import sys, time; from ramp_bringup_scripts import domains; "
-                               f"assert domains.claim({domain}); print('held', flush=True); "
+                               "print(domains.pick_free(seconds=0.2), flush=True); "
                                "time.sleep(600)"], stdout=subprocess.PIPE, text=True)
     try:
-        assert holder.stdout.readline().strip() == "held"
+        domain = int(holder.stdout.readline())
         assert not domains.claim(domain)
         with pytest.raises(domains.DomainBusy, match="held by another run on this host"):
             domains.check_free(domain)

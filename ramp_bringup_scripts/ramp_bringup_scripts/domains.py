@@ -100,14 +100,17 @@ def release(domain: int) -> None:
 
 def check_free(domain: int, seconds: float = DISCOVERY_S) -> None:
     """Claim ``domain`` and check that nothing is on it; DomainBusy naming what is on it
-    (or that another run on this host holds it) and how to pick another."""
+    (or that another run on this host holds it) and how to pick another. A claim this
+    process held already (a test process's own domain) is kept either way."""
+    held = domain in _CLAIMS
     if not claim(domain):
         raise DomainBusy(f"ROS_DOMAIN_ID {domain} is held by another run on this host "
                          f"({lock_dir() / f'{domain}.lock'}). Set ROS_DOMAIN_ID to another "
                          "domain, or pass --domain auto")
     nodes, names = occupants(domain, seconds)
     if nodes or names:
-        release(domain)
+        if not held:
+            release(domain)
         seen = "; ".join(part for part in (
             f"nodes {', '.join(nodes[:6])}" if nodes else "",
             f"topics {', '.join(names[:6])}" if names else "") if part)
