@@ -42,7 +42,8 @@ demo: setup
 		--domain auto
 
 test: setup
-	$(VENV)/bin/python -m pytest -n auto --dist loadfile test
+	$(VENV)/bin/python -m pytest -n auto --dist loadfile -m "not alone" test
+	$(VENV)/bin/python -m pytest -m alone test
 
 bench: setup
 	$(VENV)/bin/python -m ramp_bringup_scripts.bench

@@ -231,6 +231,7 @@ def test_a_read_only_out_ends_run_scenario_in_one_line_naming_path_and_errno(tmp
     assert str(ro / "run") in line and "Errno 30" in line
 
 
+@pytest.mark.alone  # (beside it the other worker's DDS runs took 3 x as long)
 @pytest.mark.timeout(900)  # (a whole walk, slowed by the load: run_scenario's own bound)
 def test_hubrobo_pmd_reaches_its_goal_under_cpu_load_on_every_core(tmp_path):
     """Busy processes on every core beside the run: commands and reports come late, and the
