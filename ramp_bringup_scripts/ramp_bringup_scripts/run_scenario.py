@@ -158,7 +158,9 @@ def run(scenario: Scenario, out: Path, real_time_factor: float | None = None,
     from .report import run_report
     from .summary import SETTLE_S, summarize
     check_sections(scenario)
-    if out.is_dir() and any(out.iterdir()):  # refused before the domain's 2 s look
+    # refused before check_free's 2 s look (--domain auto has looked already, in main); a
+    # test process holds its own domain, so a run started there without --domain is refused
+    if out.is_dir() and any(out.iterdir()):
         raise FileExistsError(f"run folder {out} is not empty")
     domain = domains.current() if domain is None else domain
     domains.check_free(domain)  # before anything of ours is on it

@@ -37,8 +37,8 @@ class TfRecorder:
     whose odom cannot come any more (a later odom came, or MAX_WAITING joint states wait)
     goes with the latest odom stamped before it; one stamped before every odom there is
     (the recorder's odom subscription matched after its joint states'), with the first
-    odom, the nearest base pose known, so that a bag's transforms are whole from its first
-    joint state on. A message that does not decode is skipped (the bag keeps it as it
+    odom, the nearest base pose known, if that comes within MAX_WAITING joint states (else
+    without the base). A message that does not decode is skipped (the bag keeps it as it
     came)."""
 
     # Joint states held for their odom: a second of the simulator's 100 Hz ticks, far
@@ -97,7 +97,7 @@ class TfRecorder:
                     or (newest is not None and newest > stamp)):
                 break
             before = [s for s in self.odoms if s <= stamp]
-            if before or self.odoms:  # (none before it: the first odom's)
+            if self.odoms:  # (none before it: the first odom's)
                 self.synth.odom(*self.odoms[max(before) if before else min(self.odoms)])
             out += self._send(*self.waiting.popleft())
         return out
