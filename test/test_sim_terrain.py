@@ -334,6 +334,26 @@ def test_friction_sticks_inside_its_cone_slips_on_its_edge_and_forgets_on_leavin
         GroundContact(plane, ["p"], k, c, rows, friction=-0.1)
 
 
+def press_and_drag(sim, drag_s: float = SETTLED) -> np.ndarray:
+    """HubRobo's lf gripper opened, its setpoint pressed 2 cm into flat ground (settled for
+    SETTLED), then dragged 2 cm along it for ``drag_s``: the gripper's point once pressed."""
+    robot = sim.robot
+    sim.command_gripper("lf", False)
+    foot = sim.dyn.P[0].copy()
+    goal = sim.joint_positions()
+    pressed = None
+    for target, seconds in ((foot - [0.0, 0.0, 0.02], SETTLED),
+                            (foot + [0.02, 0.0, -0.02], drag_s)):
+        goal[:3] = limbs_ik_world(robot, sim.q, {"lf": target})["lf"]
+        assert sim.set_trajectory(robot.joint_names, [sim.t + 0.5], [goal.copy()],
+                                  [np.zeros(12)])
+        sim.step(int(seconds / sim.dt))
+        if pressed is None:
+            sim.dyn.update_kinematics()
+            pressed = sim.dyn.P[0].copy()
+    return pressed
+
+
 @pytest.mark.parametrize("mu", [0.3, 1.0])
 def test_a_leg_dragged_along_the_ground_slides_on_friction_s_cone_or_sticks(hubrobo, mu):
     """HubRobo's open lf gripper pressed 2 cm into flat ground, then its setpoint dragged
@@ -344,17 +364,7 @@ def test_a_leg_dragged_along_the_ground_slides_on_friction_s_cone_or_sticks(hubr
     (test_a_gripper_pushed_into_the_ground_stops_on_it) the force is the normal's alone."""
     sim = Simulator(hubrobo, SimParams(gravity=0.0, holding_force=50.0, ground_friction=mu),
                     terrain=Flat())
-    sim.command_gripper("lf", False)
-    foot = sim.dyn.P[0].copy()
-    goal = sim.joint_positions()
-    for target in (foot - [0.0, 0.0, 0.02], foot + [0.02, 0.0, -0.02]):
-        goal[:3] = limbs_ik_world(hubrobo, sim.q, {"lf": target})["lf"]
-        assert sim.set_trajectory(hubrobo.joint_names, [sim.t + 0.5], [goal.copy()],
-                                  [np.zeros(12)])
-        sim.step(int(SETTLED / sim.dt))
-        if target[0] == foot[0]:
-            sim.dyn.update_kinematics()
-            pressed = sim.dyn.P[0].copy()
+    pressed = press_and_drag(sim)
     sim.dyn.update_kinematics()
     force = sim.ground_forces[0]
     across = np.hypot(force[0], force[1])
@@ -380,14 +390,7 @@ def test_a_grasp_takes_the_ground_s_springs_over_without_a_jump(hubrobo, moving)
     gripper moved by about the ground's depth (1 mm)."""
     sim = Simulator(hubrobo, SimParams(gravity=0.0, holding_force=50.0, ground_friction=1.0),
                     terrain=Flat())
-    sim.command_gripper("lf", False)
-    foot = sim.dyn.P[0].copy()
-    goal = sim.joint_positions()
-    for target in (foot - [0.0, 0.0, 0.02], foot + [0.02, 0.0, -0.02]):
-        goal[:3] = limbs_ik_world(hubrobo, sim.q, {"lf": target})["lf"]
-        assert sim.set_trajectory(hubrobo.joint_names, [sim.t + 0.5], [goal.copy()],
-                                  [np.zeros(12)])
-        sim.step(int((0.25 if moving and target[0] != foot[0] else SETTLED) / sim.dt))
+    press_and_drag(sim, 0.25 if moving else SETTLED)
     if not moving:
         sim.step(int(5.0 / sim.dt))  # at rest to 1e-9 m/s (the ground's damper idle)
         assert np.abs(sim.v).max() < 1e-8
