@@ -380,3 +380,27 @@ def test_ipopt_alone_solves_from_the_labs_guess_whatever_the_warm_start(hubrobo)
     assert warm.cost == pytest.approx(sqp.cost, rel=1e-4)
     with pytest.raises(ValueError, match="lrst_solver must be one of sqp, ipopt, got 'bobyqa'"):
         lrst.check_lrst_solver("bobyqa")
+
+
+def test_a_solve_is_its_own_whatever_the_sqp_solved_before():
+    """The SQP's answer is its arguments' alone: a swing solved cold, then again after
+    another swing of the same limb (another stride), is the same to the bit, and so is a
+    warm start from it. (qpOASES hot-started each solve's first QP from the last one it
+    had solved: the rounding it changed took the line search another way, in a sweep to
+    another local optimum.)"""
+    robot = load_robot("hubrobo")  # its own problems, solved here first
+    q, limb, start, goal, gait = next(_gait_swings(robot))
+    swing = (robot, q, limb, goal, gait.step_height, gait.curve_period)
+    shorter = (robot, q, limb, start + 0.6 * (goal - start), gait.step_height,
+               gait.curve_period)
+    first = lrst.lrst_swing(*swing, start=start)
+    warm = lrst.lrst_swing(*swing, start=start, warm=first.warm)
+    lrst.lrst_swing(*shorter, start=start)
+    again = lrst.lrst_swing(*swing, start=start)
+    lrst.lrst_swing(*shorter, start=start)
+    warm_again = lrst.lrst_swing(*swing, start=start, warm=first.warm)
+    assert first.solver == again.solver == warm.solver == "sqp"
+    for a, b in ((first, again), (warm, warm_again)):
+        assert np.array_equal(a.swing.points, b.swing.points)
+        assert a.iterations == b.iterations and a.status == b.status
+

@@ -420,3 +420,21 @@ def test_a_foot_that_starts_above_the_surface_lands_on_it(hubrobo):
     landed = kinematics.gripper_tasks(hubrobo, plan.q[k])["lh"]
     assert abs(landed @ hubrobo.surface_normal) < 1e-6
     assert landed[0] - up[0] == pytest.approx(CrawlGait().stride, abs=1e-6)
+
+
+@pytest.mark.parametrize("method", ["ramp", "ramp_qp"])
+def test_a_crawl_is_planned_the_same_whatever_was_planned_before(method):
+    """A crawl planned in a process that planned another one first (a sweep's worker, a
+    planner node) is the crawl planned first, to the bit (ramp_qp's tick QPs as well:
+    distribution.QpDistributor.restart); its later swings still continue their limb's
+    last solve (certified warm starts)."""
+    robot = load_robot("hubrobo")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        first = planning.plan_crawl(robot, CrawlGait(), method, 0.25, cycles=2)
+        # another stride and alpha: the same LRST problems (the same swing period)
+        planning.plan_crawl(robot, CrawlGait(stride=0.06), method, 0.5, cycles=2)
+        again = planning.plan_crawl(robot, CrawlGait(), method, 0.25, cycles=2)
+    assert np.array_equal(first.q, again.q)
+    later = again.diagnostics.swings[len(robot.limb_names):]
+    assert all("certified" in s.lrst_status for s in later), [s.lrst_status for s in later]

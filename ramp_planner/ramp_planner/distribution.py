@@ -325,6 +325,13 @@ class QpDistributor:
         self.n_eq = 3 * len(self.names)
         self.m = self.n_eq + len(self.names)  # equalities, then a manipulability row per limb
         self.reg = regularisation
+        self.restart()
+        self.data = robot.new_data()
+
+    def restart(self) -> None:
+        """A new QP, whose first tick starts qpOASES cold. Each tick hot-starts from the
+        last one its memory solved, which changes its answer by rounding: a plan restarts
+        it, so that its ticks are its inputs' alone, whatever was planned before."""
         with stdout_silenced():
             self.solver = ca.conic("ramp_qp", "qpoases",
                                    {"h": ca.Sparsity.dense(self.nx, self.nx),
@@ -334,7 +341,6 @@ class QpDistributor:
             # hot-started from the last tick's QP in its memory, as the function's call was
             self.qp = Buffered(self.solver, quiet_first=True)
         self._arg = {name: self.qp.args[i] for i, name in enumerate(self.solver.name_in())}
-        self.data = robot.new_data()
 
     def _cols(self, name: str) -> slice:
         k = self.names.index(name)

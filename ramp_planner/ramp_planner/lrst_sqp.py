@@ -29,7 +29,9 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
   positive definite; damped (Levenberg-Marquardt) on a3, a4 where the line search cuts
   steps short;
 - one small dense QP per iteration (qpOASES through CasADi's conic interface, hot-started
-  from the previous QP, built anew where that fails), and a nonmonotone l1-merit line
+  from the previous QP, built anew where that fails; a solve's first QP starts cold unless
+  the solve continues the problem's last one, so that its answer is its inputs' alone:
+  SqpProblem.solve), and a nonmonotone l1-merit line
   search with a second-order correction of a refused full step, so that the Maratos effect
   does not stall the tail; its penalty follows the multipliers down as well as up (Powell's)
   and ignores a row whose gradient vanished (z(s*) >= z_k with s* on sample k at the peak,
@@ -339,13 +341,15 @@ class SqpProblem:
             f"lrst_sqp_hessian_fd_{HESSIAN_SLOTS}", "serial", 7 * HESSIAN_SLOTS, [2], []),
             with_jacobian=False))
         self._qp: dict[tuple[str, int], Buffered] = {}  # by memory and number of rows
+        self._last: Multipliers | None = None  # those the last solve returned (solve)
 
     def qp(self, rows: int, fresh: bool = False, memory: str = "working set") -> Buffered:
         """The QP of ``rows`` rows in ``memory`` (the working set's, the certificate's).
         qpOASES hot-starts every call from its memory's last QP, which is fast within a
         solve; from a very different one (another solve's) it can fail (return code 1):
         then ``fresh`` builds a new one, which starts cold. (A new memory of the same QP,
-        casadi.Function.buffer, may be one CasADi released, with its qpOASES state.)"""
+        casadi.Function.buffer, may be one CasADi released, with its qpOASES state: a cold
+        start needs a new conic.)"""
         key = (memory, rows)
         if fresh or key not in self._qp:
             with stdout_silenced():  # qpOASES' banner, printed from C++ at its set-up
@@ -360,6 +364,22 @@ class SqpProblem:
               weights: np.ndarray, floor: np.ndarray, fixed_angle: bool,
               trace: list | None = None, multipliers: Multipliers | None = None
               ) -> SqpSolve:
+        """_solve's answer, a function of its arguments alone: qpOASES hot-starts from the
+        QPs its memories last solved, which change its answers by rounding, and the SQP's
+        path, a line search's choice at a time, by more (another local optimum of the same
+        swing). So the memories carry over only to a solve that continues this problem's
+        last one (``multipliers`` the very ones it returned: a limb's next swing of a
+        gait); every other solve starts them cold."""
+        if multipliers is None or multipliers is not self._last:
+            self._qp.clear()
+        result = self._solve(x0, start, goal, height, par, weights, floor, fixed_angle,
+                             trace, multipliers)
+        self._last = result.multipliers
+        return result
+
+    def _solve(self, x0: np.ndarray, start, goal, height: float, par: np.ndarray,
+               weights: np.ndarray, floor: np.ndarray, fixed_angle: bool,
+               trace: list | None, multipliers: Multipliers | None) -> SqpSolve:
         """From x0 (LrstProblem's layout), the planar gripper's angle fixed if
         ``fixed_angle``; ``par`` = (start, goal, T, R_b column-major, p_b, rest) as
         sample_functions takes it (LrstProblem.solve cuts it from its own parameters);

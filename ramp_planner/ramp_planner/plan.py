@@ -196,7 +196,10 @@ class PhasePlanner:
         self.swings: list[SwingReport] = []
         self.verdict: PlanVerdict = PlanVerdict.OK
         self.failure: PlanFailure | None = None
-        self.qp = distribution.qp_distributor(robot) if method == "ramp_qp" else None
+        self.qp = None
+        if method == "ramp_qp":
+            self.qp = distribution.qp_distributor(robot)
+            self.qp.restart()  # this plan's ticks are its own (QpDistributor.restart)
         self.alphas_applied: list[AlphaApplied] = []  # ramp_qp's, segment by segment
 
     # --- recording and integration ------------------------------------------------------

@@ -224,9 +224,11 @@ def bobyqa_vs_lrst(robot, q, limb, start, goal, height, period, weights):
 # periodic gait's swing optimum moves from one cycle to the next (printed: the SQP's move)
 WARM_RADIUS_M = 1e-3
 # Crawls planned for the warm comparison; BOBYQA runs as many times from the same point
-# (its time: their median), and so does the SQP, as BOBYQA does: back to back (the median
-# of WARM_REPEATS). Printed beside: the SQP's time inside the planner's own calls (other
-# solves and a thousand ticks between them, caches as those leave them), one per crawl.
+# (its time: their median), and so does the SQP, back to back (the median of WARM_REPEATS),
+# each time continuing the limb's previous solve, solved again first and not timed (the
+# planner's solve does: its QP memories are that one's, lrst_sqp.SqpProblem.solve).
+# Printed beside: the SQP's time inside the planner's own calls (other solves and a
+# thousand ticks between them, caches as those leave them), one per crawl.
 WARM_RUNS = 5
 WARM_REPEATS = 21
 
@@ -277,8 +279,8 @@ def warm_vs_bobyqa(hub, gait, weights) -> tuple[WarmRatios, WarmRatios]:
     limbs = list(dict.fromkeys(c[0][2] for c in runs[0]))  # in the gait's order
     ratios = []
     for cycle in (2, 3):
-        swings = [_warm_swing([[c for c in run if c[0][2] == limb][cycle - 1] for run in runs],
-                              weights, cycle) for limb in limbs]
+        swings = [_warm_swing([[c for c in run if c[0][2] == limb][cycle - 2:cycle]
+                               for run in runs], weights, cycle) for limb in limbs]
         sqp, planner = sum(w.sqp_s for w in swings), sum(w.planner_s for w in swings)
         bob = sum(w.bobyqa_s for w in swings)
         lh = next(w for w in swings if w.limb == "lh")
@@ -289,14 +291,25 @@ def warm_vs_bobyqa(hub, gait, weights) -> tuple[WarmRatios, WarmRatios]:
     return ratios[0], ratios[1]
 
 
+def _continued(previous, robot, q, limb, goal, height, period, weights, start) -> float:
+    """The SQP's time on a swing warm-started from the limb's previous one, as the planner
+    solves it: that previous solve first (not timed), so that this one continues it, with
+    the QP memories it left (lrst_sqp.SqpProblem.solve)."""
+    args, kwargs, _ = previous
+    first = lrst.lrst_swing(*args, **kwargs)
+    return lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start,
+                           warm=first.warm).solve_time_s
+
+
 def _warm_swing(calls, weights, cycle: int) -> WarmSwing:
-    args, kwargs, res = calls[0]
+    """``calls``: per crawl, the limb's (previous, this) lrst_swing calls."""
+    previous, (args, kwargs, res) = calls[0]
     robot, q, limb, goal, height, period = args[:6]
     start, warm = kwargs["start"], kwargs["warm"]
-    t_planner = statistics.median(result.solve_time_s for _, _, result in calls)
+    t_planner = statistics.median(result.solve_time_s for _, (_, _, result) in calls)
     t_sqp = statistics.median(
-        lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start,
-                        warm=warm).solve_time_s for _ in range(WARM_REPEATS))
+        _continued(previous, robot, q, limb, goal, height, period, weights, start)
+        for _ in range(WARM_REPEATS))
     x_warm = warm.x0(start, goal, robot.surface_normal)
     f, fargs = lab_cost(robot, q, limb, start, goal, height, period, weights)
     bobyqa_runs = [bobyqa(f, fargs, x_warm[:6], WARM_RADIUS_M) for _ in range(len(calls))]
