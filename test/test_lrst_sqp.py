@@ -403,4 +403,3 @@ def test_a_solve_is_its_own_whatever_the_sqp_solved_before():
     for a, b in ((first, again), (warm, warm_again)):
         assert np.array_equal(a.swing.points, b.swing.points)
         assert a.iterations == b.iterations and a.status == b.status
-

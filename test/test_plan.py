@@ -424,10 +424,10 @@ def test_a_foot_that_starts_above_the_surface_lands_on_it(hubrobo):
 
 @pytest.mark.parametrize("method", ["ramp", "ramp_qp"])
 def test_a_crawl_is_planned_the_same_whatever_was_planned_before(method):
-    """A crawl planned in a process that planned another one first (a sweep's worker, a
-    planner node) is the crawl planned first, to the bit (ramp_qp's tick QPs as well:
-    distribution.QpDistributor.restart); its later swings still continue their limb's
-    last solve (certified warm starts)."""
+    """A crawl planned in a process that planned another one first (a sweep's worker) is
+    the crawl planned first, to the bit (ramp_qp's tick QPs as well:
+    distribution.QpDistributor.restart); its later swings are still certified warm
+    starts."""
     robot = load_robot("hubrobo")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
