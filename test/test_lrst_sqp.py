@@ -383,23 +383,31 @@ def test_ipopt_alone_solves_from_the_labs_guess_whatever_the_warm_start(hubrobo)
 
 
 def test_a_solve_is_its_own_whatever_the_sqp_solved_before():
-    """The SQP's answer is its arguments' alone: a swing solved cold, then again after
-    another swing of the same limb (another stride), is the same to the bit, and so is a
-    warm start from it. (qpOASES hot-started each solve's first QP from the last one it
-    had solved: the rounding it changed took the line search another way, in a sweep to
-    another local optimum.)"""
+    """The SQP's answer does not depend on what it solved before: a swing solved cold, then
+    again after another swing of the same limb (another stride), is the same to the bit;
+    so is a warm start from it used for a swing whose goal moved (the SQP iterates from
+    it), after either of two other solves. (qpOASES hot-started each solve's first QP from
+    the last one it had solved: the rounding it changed took the line search another way,
+    in a sweep to another local optimum.)"""
     robot = load_robot("hubrobo")  # its own problems, solved here first
     q, limb, start, goal, gait = next(_gait_swings(robot))
-    swing = (robot, q, limb, goal, gait.step_height, gait.curve_period)
-    shorter = (robot, q, limb, start + 0.6 * (goal - start), gait.step_height,
-               gait.curve_period)
-    first = lrst.lrst_swing(*swing, start=start)
-    warm = lrst.lrst_swing(*swing, start=start, warm=first.warm)
-    lrst.lrst_swing(*shorter, start=start)
-    again = lrst.lrst_swing(*swing, start=start)
-    lrst.lrst_swing(*shorter, start=start)
-    warm_again = lrst.lrst_swing(*swing, start=start, warm=first.warm)
+
+    def swing(to, **kwargs):
+        return lrst.lrst_swing(robot, q, limb, to, gait.step_height, gait.curve_period,
+                               start=start, **kwargs)
+
+    shorter, moved = start + 0.6 * (goal - start), goal + np.array([0.0, 0.005, 0.0])
+    first = swing(goal)
+    swing(shorter)
+    again = swing(goal)
+    warm = swing(moved, warm=first.warm)  # after the cold solve of ``again``
+    swing(shorter)
+    warm_again = swing(moved, warm=first.warm)  # after the shorter swing's
     assert first.solver == again.solver == warm.solver == "sqp"
+    assert warm.iterations > 1, warm.status  # not certified: the SQP iterated
     for a, b in ((first, again), (warm, warm_again)):
         assert np.array_equal(a.swing.points, b.swing.points)
         assert a.iterations == b.iterations and a.status == b.status
+        for lams in ("lin", "ang"):
+            assert np.array_equal(getattr(a.warm.multipliers, lams),
+                                  getattr(b.warm.multipliers, lams))

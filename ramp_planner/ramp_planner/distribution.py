@@ -331,7 +331,8 @@ class QpDistributor:
     def restart(self) -> None:
         """A new QP, whose first tick starts qpOASES cold. Each tick hot-starts from the
         last one its memory solved, which changes its answer by rounding: a plan restarts
-        it, so that its ticks are its inputs' alone, whatever was planned before."""
+        it at each phase (plan.PhasePlanner), so that a phase's ticks are its inputs' alone,
+        whatever was planned before."""
         with stdout_silenced():
             self.solver = ca.conic("ramp_qp", "qpoases",
                                    {"h": ca.Sparsity.dense(self.nx, self.nx),

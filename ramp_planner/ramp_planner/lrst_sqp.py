@@ -30,8 +30,8 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
   steps short;
 - one small dense QP per iteration (qpOASES through CasADi's conic interface, hot-started
   from the previous QP, built anew where that fails; a solve's first QP starts cold unless
-  the solve continues the problem's last one, so that its answer is its inputs' alone:
-  SqpProblem.solve), and a nonmonotone l1-merit line
+  the solve continues the problem's last one, so that a plan does not depend on what the
+  process solved before: SqpProblem.solve), and a nonmonotone l1-merit line
   search with a second-order correction of a refused full step, so that the Maratos effect
   does not stall the tail; its penalty follows the multipliers down as well as up (Powell's)
   and ignores a row whose gradient vanished (z(s*) >= z_k with s* on sample k at the peak,
@@ -364,12 +364,15 @@ class SqpProblem:
               weights: np.ndarray, floor: np.ndarray, fixed_angle: bool,
               trace: list | None = None, multipliers: Multipliers | None = None
               ) -> SqpSolve:
-        """_solve's answer, a function of its arguments alone: qpOASES hot-starts from the
-        QPs its memories last solved, which change its answers by rounding, and the SQP's
-        path, a line search's choice at a time, by more (another local optimum of the same
-        swing). So the memories carry over only to a solve that continues this problem's
-        last one (``multipliers`` the very ones it returned: a limb's next swing of a
-        gait); every other solve starts them cold."""
+        """_solve's answer. qpOASES hot-starts from the QPs its memories last solved, which
+        changes its answers by rounding, and the SQP's path, a line search's choice at a
+        time, by more (another local optimum of the same swing). So the memories carry over
+        only to a solve that continues this problem's last one (``multipliers`` the very
+        ones it returned: a limb's next swing of a gait); every other solve starts them
+        cold. A cold solve's answer is its arguments' alone; a warm one's, its arguments'
+        and whether it continues the last solve (a warm start used again after another
+        solve of the limb starts cold, the same to rounding). So a crawl planned from
+        empty warm starts is the same whatever the process planned before."""
         if multipliers is None or multipliers is not self._last:
             self._qp.clear()
         result = self._solve(x0, start, goal, height, par, weights, floor, fixed_angle,

@@ -196,10 +196,7 @@ class PhasePlanner:
         self.swings: list[SwingReport] = []
         self.verdict: PlanVerdict = PlanVerdict.OK
         self.failure: PlanFailure | None = None
-        self.qp = None
-        if method == "ramp_qp":
-            self.qp = distribution.qp_distributor(robot)
-            self.qp.restart()  # this plan's ticks are its own (QpDistributor.restart)
+        self.qp = distribution.qp_distributor(robot) if method == "ramp_qp" else None
         self.alphas_applied: list[AlphaApplied] = []  # ramp_qp's, segment by segment
 
     # --- recording and integration ------------------------------------------------------
@@ -281,6 +278,13 @@ class PhasePlanner:
             self.t += h
         if len(ticks.q):
             self.q = ticks.q_end
+
+    def _restart_qp(self) -> None:
+        """ramp_qp's QP started cold at each phase (QpDistributor.restart): a phase's ticks
+        are then its inputs' alone, whatever was planned before, and the same whether one
+        planner plans the whole crawl (plan_crawl) or each phase has its own (schedule.py)."""
+        if self.qp is not None:
+            self.qp.restart()
 
     def _tick_velocities(self, swing_limb, xdot_sw, alpha):
         robot, q = self.robot, self.q
@@ -433,6 +437,7 @@ class PhasePlanner:
         stand for grip_time. False if the plan was cut short: at a foothold out of reach (or
         the joint limits) before the release, the limb still grasping; else where the
         motion failed, the gripper open and never told to grasp."""
+        self._restart_qp()
         robot, n_hat = self.robot, robot_normal(self.robot)
         t0 = self.t
         contact = self.contacts[limb]
@@ -518,6 +523,7 @@ class PhasePlanner:
         return ok
 
     def base_phase(self, target: pin.SE3, duration):
+        self._restart_qp()
         robot = self.robot
         t0 = self.t
         start = robot.base_placement(self.q)

@@ -291,25 +291,27 @@ def warm_vs_bobyqa(hub, gait, weights) -> tuple[WarmRatios, WarmRatios]:
     return ratios[0], ratios[1]
 
 
-def _continued(previous, robot, q, limb, goal, height, period, weights, start) -> float:
-    """The SQP's time on a swing warm-started from the limb's previous one, as the planner
-    solves it: that previous solve first (not timed), so that this one continues it, with
-    the QP memories it left (lrst_sqp.SqpProblem.solve)."""
-    args, kwargs, _ = previous
-    first = lrst.lrst_swing(*args, **kwargs)
-    return lrst.lrst_swing(robot, q, limb, goal, height, period, weights, start=start,
-                           warm=first.warm).solve_time_s
+def _continued(previous, call) -> float:
+    """The SQP's time on ``call`` (a recorded lrst_swing call, warm-started from the
+    limb's ``previous`` one) as the planner solves it: that previous solve first (not
+    timed), so that this one continues it, with the QP memories it left
+    (lrst_sqp.SqpProblem.solve), from the start the planner's call had."""
+    (p_args, p_kwargs, _), (args, kwargs, _) = previous, call
+    first = lrst.lrst_swing(*p_args, **p_kwargs)
+    if first.warm != kwargs["warm"]:
+        raise RuntimeError(f"the previous solve of {args[2]}, solved again, ended elsewhere "
+                           f"than in the planner's call: {first.warm} vs {kwargs['warm']}")
+    return lrst.lrst_swing(*args, **{**kwargs, "warm": first.warm}).solve_time_s
 
 
 def _warm_swing(calls, weights, cycle: int) -> WarmSwing:
     """``calls``: per crawl, the limb's (previous, this) lrst_swing calls."""
-    previous, (args, kwargs, res) = calls[0]
+    previous, call = calls[0]
+    args, kwargs, res = call
     robot, q, limb, goal, height, period = args[:6]
     start, warm = kwargs["start"], kwargs["warm"]
     t_planner = statistics.median(result.solve_time_s for _, (_, _, result) in calls)
-    t_sqp = statistics.median(
-        _continued(previous, robot, q, limb, goal, height, period, weights, start)
-        for _ in range(WARM_REPEATS))
+    t_sqp = statistics.median(_continued(previous, call) for _ in range(WARM_REPEATS))
     x_warm = warm.x0(start, goal, robot.surface_normal)
     f, fargs = lab_cost(robot, q, limb, start, goal, height, period, weights)
     bobyqa_runs = [bobyqa(f, fargs, x_warm[:6], WARM_RADIUS_M) for _ in range(len(calls))]
