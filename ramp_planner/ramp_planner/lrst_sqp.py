@@ -31,7 +31,8 @@ x = (a3, a4, s*, s_lin, s_ang, e_max, e_mean). Its parts:
 - one small dense QP per iteration (qpOASES through CasADi's conic interface, hot-started
   from the previous QP, built anew where that fails; a solve's first QP starts cold unless
   the solve continues the problem's last one, so that a plan does not depend on what the
-  process solved before: SqpProblem.solve), and a nonmonotone l1-merit line
+  process solved before: SqpProblem.solve; a warm start's certificate by DAQP, which keeps
+  no state), and a nonmonotone l1-merit line
   search with a second-order correction of a refused full step, so that the Maratos effect
   does not stall the tail; its penalty follows the multipliers down as well as up (Powell's)
   and ignores a row whose gradient vanished (z(s*) >= z_k with s* on sample k at the peak,
@@ -78,6 +79,15 @@ MAX_ITER = 40
 # qpOASES: its default budget of working-set changes (nWSR) can run out on a cold start
 # with a hundred rows; a QP that runs out is a failure (the SQP hands over to IPOPT)
 QP_OPTIONS = {"printLevel": "none", "nWSR": 2000, "error_on_fail": False}
+# The certificate's QP: DAQP (dual active set), which keeps no state from one call to the
+# next, so that a certificate is its inputs' alone and needs no memory built for it; on a
+# working set's QPs its dual is too ill-conditioned (the Hessian's 1e8, violations of 1e-4),
+# at a certificate's KKT point it is qpOASES' step to 1e-8 and its multipliers to 1e-8
+CERTIFICATE_QP_OPTIONS = {"error_on_fail": False}
+# ... with the Hessian's eigenvalues raised to this fraction of its largest (at a KKT point
+# the step is 0 for any positive definite one): the epigraph variables' curvature is the
+# floor of _hessian, 1e-8 of it, where DAQP's multipliers to 1e-13 made steps of 5e-7
+CERTIFICATE_FLOOR = 1e-4
 DEGENERATE = 1e-3  # a QP row whose gradient is this fraction of the rows' median (LICQ fails)
 STEP_TOL = 1e-7  # m (and s* units): a step this small has converged (0.1 um)
 FEAS_TOL = 1e-9  # a row this far beyond its bound is violated (the rows' own units)
@@ -341,15 +351,25 @@ class SqpProblem:
             f"lrst_sqp_hessian_fd_{HESSIAN_SLOTS}", "serial", 7 * HESSIAN_SLOTS, [2], []),
             with_jacobian=False))
         self._qp: dict[tuple[str, int], Buffered] = {}  # by memory and number of rows
+        self._certificate: dict[int, Buffered] = {}  # by number of rows (stateless: kept)
         self._last: Multipliers | None = None  # those the last solve returned (solve)
 
     def qp(self, rows: int, fresh: bool = False, memory: str = "working set") -> Buffered:
-        """The QP of ``rows`` rows in ``memory`` (the working set's, the certificate's).
+        """The QP of ``rows`` rows in ``memory``: the working set's, qpOASES; or the
+        certificate's, DAQP (CERTIFICATE_QP_OPTIONS), which has no memory to carry.
         qpOASES hot-starts every call from its memory's last QP, which is fast within a
         solve; from a very different one (another solve's) it can fail (return code 1):
         then ``fresh`` builds a new one, which starts cold. (A new memory of the same QP,
         casadi.Function.buffer, may be one CasADi released, with its qpOASES state: a cold
         start needs a new conic.)"""
+        if memory == "certificate":
+            if rows not in self._certificate:
+                self._certificate[rows] = Buffered(ca.conic(
+                    "lrst_sqp_certificate", "daqp", {"h": ca.Sparsity.dense(11, 11),
+                                                     "a": ca.Sparsity.dense(rows, 11)},
+                    CERTIFICATE_QP_OPTIONS))
+                self._certificate[rows].args[3][:] = -np.inf  # lba
+            return self._certificate[rows]
         key = (memory, rows)
         if fresh or key not in self._qp:
             with stdout_silenced():  # qpOASES' banner, printed from C++ at its set-up
@@ -446,7 +466,7 @@ class SqpProblem:
         # inside its bound, with a zero multiplier), as the working set's QP does below,
         # with a fraction of its rows. Its Hessian is the one the start's solve ended with
         # (in that swing's coordinates: at a KKT point the step is 0 for any positive
-        # definite one), in a QP memory of its own.
+        # definite one), by DAQP, which carries nothing from one call to the next.
         certify = warm and worst_x <= FEAS_TOL
         for it in range(MAX_ITER):
             if certify:
@@ -536,10 +556,10 @@ class SqpProblem:
         then the height rows', the number of samples, the Hessian: a QpStep), or why there
         is none.
         The Hessian: ``hess``, else _hessian's at the multipliers and ``damping``.
-        ``memory``: whose qpOASES memory the QP is solved in. The working set's first QP of
-        a solve (``used``: the memories the solve has used) hot-starts from another solve's
-        QP: where qpOASES fails on that it prints its errors whatever printLevel says, so
-        that call is silenced (the certificate's, from a like QP, is not: 20 us)."""
+        ``memory``: the working set's (qpOASES) or the certificate's (DAQP): SqpProblem.qp.
+        The working set's first QP of a solve that continues the last one (``used``: the
+        memories the solve has used) hot-starts from that solve's QP: where qpOASES fails
+        on that it prints its errors whatever printLevel says, so that call is silenced."""
         ev, n1 = self.evaluate, self.n + 1
         g_samples, heights = ev.res[0].reshape(n1, 12), ev.res[1]
         height_grad, dz, dz_ds = ev.res[2].reshape(11, 4).T, ev.res[3], ev.res[4]
@@ -556,6 +576,9 @@ class SqpProblem:
             hess = self._hessian(self._momentum_hessian(x, samples, lam_lin, lam_ang),
                                  lam_lin[samples].sum(), lam_ang[samples].sum(), lam_z, dz_ds,
                                  damping)
+        elif memory == "certificate":
+            ev_h, vec = np.linalg.eigh(hess)
+            hess = (vec * np.maximum(ev_h, CERTIFICATE_FLOOR * float(ev_h[-1]))) @ vec.T
         # the QP's arguments (h, g, a, lba, uba, lbx, ubx), written in its memory
         first = used is not None and (memory, rows_n) not in used
         if first:
@@ -575,7 +598,7 @@ class SqpProblem:
         np.subtract(ubx, x, out=ubd)
         with stdout_silenced() if first else nullcontext():
             res = qp()
-        if qp.failed:
+        if qp.failed and memory != "certificate":  # (DAQP would fail again)
             retry = self.qp(rows_n, fresh=True, memory=memory)
             for dest, value in zip(retry.args, qp.args):
                 dest[:] = value
