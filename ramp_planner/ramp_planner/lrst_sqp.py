@@ -389,10 +389,11 @@ class SqpProblem:
         time, by more (another local optimum of the same swing). So the memories carry over
         only to a solve that continues this problem's last one (``multipliers`` the very
         ones it returned: a limb's next swing of a gait); every other solve starts them
-        cold. A cold solve's answer is its arguments' alone; a warm one's, its arguments'
-        and whether it continues the last solve (a warm start used again after another
-        solve of the limb starts cold, the same to rounding). So a crawl planned from
-        empty warm starts is the same whatever the process planned before."""
+        cold. A cold solve's answer is its arguments' alone, and so is a certified warm
+        start's (DAQP keeps no state); a warm start that iterates depends as well on
+        whether it continues the last solve (used again after another solve of the limb,
+        it starts cold: the same to rounding). So a crawl planned from empty warm starts
+        is the same whatever the process planned before."""
         if multipliers is None or multipliers is not self._last:
             self._qp.clear()
         result = self._solve(x0, start, goal, height, par, weights, floor, fixed_angle,
