@@ -305,6 +305,16 @@ def working_set(g: ca.SX, x: ca.SX) -> list[ca.SX]:
     return [mask, ca.sum1(mask) > 0]
 
 
+def _dense_qp(name: str, solver: str, rows: int, options: dict) -> Buffered:
+    """A dense QP of 11 variables and ``rows`` rows g <= 0 (lba -inf) by CasADi's
+    ``solver``, evaluated in place (its first call's prints silenced)."""
+    qp = Buffered(ca.conic(name, solver, {"h": ca.Sparsity.dense(11, 11),
+                                          "a": ca.Sparsity.dense(rows, 11)}, options),
+                  quiet_first=True)
+    qp.args[3][:] = -np.inf  # lba: every row is g <= 0
+    return qp
+
+
 class SqpProblem:
     """The compiled functions and constants of one (robot, limb, N), on the IK branch of
     ``sym`` (LrstProblem's)."""
@@ -364,20 +374,13 @@ class SqpProblem:
         start needs a new conic.)"""
         if memory == "certificate":
             if rows not in self._certificate:
-                self._certificate[rows] = Buffered(ca.conic(
-                    "lrst_sqp_certificate", "daqp", {"h": ca.Sparsity.dense(11, 11),
-                                                     "a": ca.Sparsity.dense(rows, 11)},
-                    CERTIFICATE_QP_OPTIONS))
-                self._certificate[rows].args[3][:] = -np.inf  # lba
+                self._certificate[rows] = _dense_qp("lrst_sqp_certificate", "daqp", rows,
+                                                    CERTIFICATE_QP_OPTIONS)
             return self._certificate[rows]
         key = (memory, rows)
         if fresh or key not in self._qp:
             with stdout_silenced():  # qpOASES' banner, printed from C++ at its set-up
-                self._qp[key] = Buffered(ca.conic(
-                    "lrst_sqp_qp", "qpoases", {"h": ca.Sparsity.dense(11, 11),
-                                               "a": ca.Sparsity.dense(rows, 11)},
-                    QP_OPTIONS), quiet_first=True)
-            self._qp[key].args[3][:] = -np.inf  # lba: every row is g <= 0
+                self._qp[key] = _dense_qp("lrst_sqp_qp", "qpoases", rows, QP_OPTIONS)
         return self._qp[key]
 
     def solve(self, x0: np.ndarray, start, goal, height: float, par: np.ndarray,
