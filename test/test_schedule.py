@@ -268,3 +268,24 @@ def test_stitch_up_to_a_gate_ends_at_rest_there(crawl_phases):
     full = stitch(leg, crawl_phases[1], leg.t0)[1]
     assert not np.allclose(full, full[0])  # (and the leg does move after it)
     assert len(stitch(leg, None, gate - 1e-4, until=gate - 1e-5)[0]) == 0
+
+
+def test_a_phase_planned_again_starts_from_the_warm_starts_it_first_had(hubrobo):
+    """After a slowdown the node sets next_index back and plans the discarded next phase
+    again (execution's _stretch): from the warm starts that phase's first plan had, not from
+    the discarded plan's own LRST optimum (which would certify itself, and make the plan
+    depend on the discarded one)."""
+    schedule = Schedule(hubrobo, CrawlGait(), "ramp", 0.5, goal_distance=0.08)
+    q, t = hubrobo.stance_q(), 5.0
+    for _ in range(2):  # lh's leg and base phases
+        phase = schedule.plan_next(q, t)
+        q, t = phase.plan.q[-1], phase.t1
+    first = schedule.plan_next(q, t)  # rh's leg phase, from lh's optimum mirrored
+    assert first.kind == "leg" and "certified" not in first.lrst_status
+    schedule.next_index = first.index
+    again = schedule.plan_next(q, t)
+    assert again.lrst_status == first.lrst_status
+    assert np.array_equal(again.plan.q, first.plan.q)
+    # set back further, to lh's leg phase: from no warm start at all, as at first
+    schedule.next_index = 0
+    assert "warm" not in schedule.plan_next(hubrobo.stance_q(), 5.0).lrst_status

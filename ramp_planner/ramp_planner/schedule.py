@@ -129,6 +129,10 @@ class Schedule:
             self.steps = [("leg", gait.limb, 0)]
         self.next_index = 0
         self.warm_starts: dict = {}  # each limb's last LRST optimum (plan.PhasePlanner)
+        # the warm starts as each step planned found them: a step planned again (next_index
+        # set back: execution's slowdown discards the planned next phase) starts from those,
+        # not from the discarded plan's optima
+        self._warm_before: dict[int, dict] = {}
         self.base0: pin.SE3 | None = None
         self.contacts0: np.ndarray | None = None  # the grippers where base0 was measured
 
@@ -157,11 +161,19 @@ class Schedule:
 
         The first call fixes the gait's reference base pose (base targets are measured from
         it). Warnings of the planning core (LRST fell back, a flagged plan) are kept in
-        ``Phase.warnings``."""
+        ``Phase.warnings``. A step planned again (``next_index`` set back) starts from the
+        warm starts its first plan started from."""
         if self.done:
             return None
         kind, limb, k = self.steps[self.next_index]
         q_start = self.robot.check_configuration(q_start, "phase start")
+        i = self.next_index
+        if i in self._warm_before:
+            self.warm_starts = dict(self._warm_before[i])
+            # the later steps' snapshots came after the discarded plans
+            self._warm_before = {j: w for j, w in self._warm_before.items() if j <= i}
+        else:
+            self._warm_before[i] = dict(self.warm_starts)
         contacts = np.array([m.translation for m in
                              kinematics.gripper_placements(self.robot, q_start).values()])
         if self.base0 is None:
