@@ -93,7 +93,10 @@ def test_detachment_happens_at_the_holding_force_and_not_before():
         c = grasped()
         detached = c.forces(at(0.0, lift))
         if detaches:
-            assert detached == (Detachment("a", pytest.approx(4000 * lift)),)
+            # held still: all of the pull is the spring's
+            assert detached == (Detachment("a", pytest.approx(4000 * lift),
+                                           pytest.approx(4000 * lift),
+                                           pytest.approx(0.0, abs=1e-9)),)
             assert c.state[0] == GripperState.DETACHED and np.all(c.force[0] == 0.0)
             assert c.forces(at(0.0, 2 * lift)) == () and np.all(c.force[0] == 0.0)  # gone
         else:
@@ -109,6 +112,7 @@ def test_detachment_happens_at_the_holding_force_and_not_before():
     assert c.forces(at(0.0, -1e-3)) == ()
     (detachment,) = c.forces(at(0.0, 1e-4))
     assert detachment.pull == pytest.approx(0.4 + 1.1)
+    assert (detachment.spring, detachment.damper) == (pytest.approx(0.4), pytest.approx(1.1))
 
 
 def test_a_lifted_leg_detaches_when_its_pull_exceeds_the_holding_force(hubrobo):
@@ -124,6 +128,11 @@ def test_a_lifted_leg_detaches_when_its_pull_exceeds_the_holding_force(hubrobo):
     detached = [e for e in sim.events if e["kind"] == "detached"]
     assert [e["limb"] for e in detached] == ["lf"]
     assert max(pulls) <= 0.9 < detached[0]["pull_N"]
+    # a slow pull, the spring's nearly all; the parts sum to it
+    event = detached[0]
+    assert event["spring_pull_N"] + event["damper_pull_N"] == pytest.approx(event["pull_N"])
+    assert event["spring_pull_N"] > 0.9 * event["pull_N"]
+    assert set(event["ground_touching"]) <= set(sim.ground.labels)
     assert np.all(sim.forces[0] == 0.0)
     sim.step(200)  # it then moves freely with the leg
     assert gripper_points(hubrobo, sim.q)[0, 2] > 0.01

@@ -40,10 +40,14 @@ from ramp_planner.ground import Plane
 
 
 class Detachment(NamedTuple):
-    """A grip that failed this step: its limb and the pull (N) that exceeded its hold."""
+    """A grip that failed this step: its limb, the pull (N) that exceeded its hold, and that
+    pull's two parts, the spring's (its stretch from the anchor) and the damper's (the
+    gripper's motion over the last step), which tell a slow pull from a jolt."""
 
     limb: str
     pull: float
+    spring: float
+    damper: float
 
 
 class PreparedContacts(NamedTuple):
@@ -217,10 +221,17 @@ class ContactSet:
             return ()
         over = [i for i, (value, hold) in enumerate(zip(pull.tolist(), self._hold))
                 if value > hold]
-        detached = tuple(Detachment(self.limbs[i], float(pull[i])) for i in over)
+        detached = tuple(self._detachment(i, P[i]) for i in over)
         for i in over:
             self.detach(i)
         return detached
+
+    def _detachment(self, i: int, p: np.ndarray) -> Detachment:
+        """Gripper i's failure at this step's position p, its pull split into the spring's
+        part, k (p0 - p) . -n_i, and the damper's, the rest."""
+        spring = float(self.k * (self.anchor[i] - p) @ -self.normals[i])
+        pull = float(self._tension[i])
+        return Detachment(self.limbs[i], pull, spring, pull - spring)
 
     def torsions(self, R: np.ndarray, omega: np.ndarray) -> None:
         """Moments of the grasping bolted limbs' torsional spring-dampers (world axes, about

@@ -427,8 +427,7 @@ class Simulator:
             kinematics()
             for d in forces(P):
                 self.t = steps * dt
-                self.ground.exclude(contacts.grasping)
-                self.emit(EventKind.DETACHED, limb=d.limb, pull_N=round(d.pull, 6))
+                self._detached(d)
             if moments is not None:
                 contacts.torsions(R, dyn.gripper_velocities()[:, 3:])
             wrenches(F, moments)
@@ -441,6 +440,17 @@ class Simulator:
             integrate(tau, dt, damping)
             steps += 1
         self.steps, self.t = steps, steps * dt
+
+    def _detached(self, d) -> None:
+        """A grip failed this step (contact.Detachment): its event, with the pull's parts and
+        the ground points that touched in the step before (what may have jolted the robot);
+        the gripper now meets the ground as any open one."""
+        touching = [label for label, f in zip(self.ground.labels, self.ground.force)
+                    if f.any()]
+        self.ground.exclude(self.contacts.grasping)
+        self.emit(EventKind.DETACHED, limb=d.limb, pull_N=round(d.pull, 6),
+                  spring_pull_N=round(d.spring, 6), damper_pull_N=round(d.damper, 6),
+                  ground_touching=touching)
 
     def _sense(self) -> None:
         self.sensor.sample(self.surface_forces, self.contacts.moment)
