@@ -99,6 +99,11 @@ class Phase:
         return dataclasses.replace(self, t0=t0)
 
 
+# The steps back that a step planned again finds its first warm starts for (the executive
+# sets next_index back one step, to the phase it discards)
+REPLAN_WINDOW = 4
+
+
 class Schedule:
     """The phases of a gait up to its goal, planned on request."""
 
@@ -129,9 +134,9 @@ class Schedule:
             self.steps = [("leg", gait.limb, 0)]
         self.next_index = 0
         self.warm_starts: dict = {}  # each limb's last LRST optimum (plan.PhasePlanner)
-        # the warm starts as each step planned found them: a step planned again (next_index
-        # set back: execution's slowdown discards the planned next phase) starts from those,
-        # not from the discarded plan's optima
+        # the warm starts as each of the last REPLAN_WINDOW steps planned found them: a step
+        # planned again (next_index set back: execution's slowdown discards the planned next
+        # phase) starts from those, not from the discarded plan's optima
         self._warm_before: dict[int, dict] = {}
         self.base0: pin.SE3 | None = None
         self.contacts0: np.ndarray | None = None  # the grippers where base0 was measured
@@ -161,8 +166,8 @@ class Schedule:
 
         The first call fixes the gait's reference base pose (base targets are measured from
         it). Warnings of the planning core (LRST fell back, a flagged plan) are kept in
-        ``Phase.warnings``. A step planned again (``next_index`` set back) starts from the
-        warm starts its first plan started from."""
+        ``Phase.warnings``. A step planned again (``next_index`` set back by at most
+        REPLAN_WINDOW steps) starts from the warm starts its first plan started from."""
         if self.done:
             return None
         kind, limb, k = self.steps[self.next_index]
@@ -174,6 +179,7 @@ class Schedule:
             self._warm_before = {j: w for j, w in self._warm_before.items() if j <= i}
         else:
             self._warm_before[i] = dict(self.warm_starts)
+            self._warm_before.pop(i - REPLAN_WINDOW, None)  # a long gait's memory bounded
         contacts = np.array([m.translation for m in
                              kinematics.gripper_placements(self.robot, q_start).values()])
         if self.base0 is None:
