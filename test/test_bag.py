@@ -14,6 +14,7 @@ import yaml
 from ramp_bringup_scripts.bag import BagWriter, TopicInfo, read_bag
 from ramp_msgs_py.qos import LATCHED, STREAM, qos_to_dict
 from ramp_msgs_py.schemas import message_definition
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
@@ -221,6 +222,40 @@ def ros_node():
     rclpy.shutdown(context=context)
 
 
+def test_a_burst_faster_than_the_recorder_writes_is_recorded_whole(ros_node, tmp_path):
+    """The recorder's thread is busy a moment about once a second (a chunk compressed and
+    written; longer on a loaded machine); what comes meanwhile waits in its subscription's
+    queue. A burst of 500 joint states, published at once by a publisher that keeps them all,
+    is in the bag whole and in order (with a queue of 10, or the 100 of a discovered topic,
+    the burst overran it)."""
+    node, executor = ros_node
+    name = node.resolve_topic_name("joint_states")
+    keeps_all = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    js_pub = node.create_publisher(JointState, "joint_states", keeps_all)
+    bag_dir = tmp_path / "bag"
+    recorder = subprocess.Popen([str(ros2_run_path("ramp_bringup_scripts", "record")),
+                                 "--out", str(bag_dir), "--topics", name],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    meta = bag_dir / "metadata.yaml"
+
+    def all_flushed():
+        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        return info["message_count"] >= 500
+    try:
+        assert spin_until(executor, lambda: js_pub.get_subscription_count() > 0), \
+            "recorder never subscribed"
+        for k in range(500):
+            js_pub.publish(joint_state(k))
+        spin_until(executor, all_flushed, timeout=20)  # (what it lost never comes)
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        out, _ = recorder.communicate(timeout=30)
+    assert recorder.returncode == 0, out
+    with AnyReader([bag_dir], default_typestore=TYPESTORE) as reader:
+        js = [reader.deserialize(raw, c.msgtype).position[0] for c, _, raw in reader.messages()]
+    assert js == pytest.approx([0.001 * k for k in range(500)])
+
+
 def test_record_then_replay_over_dds(ros_node, tmp_path):
     node, executor = ros_node
     names = {p: node.resolve_topic_name(p) for p in ("joint_states", "robot_description")}
@@ -336,8 +371,6 @@ def test_replay_gives_an_older_bags_events_to_todays_subscribers(ros_node, tmp_p
     """A bag recorded while ramp/events was volatile: replayed, its events reach a
     subscriber with today's transient-local profile (a volatile publisher would not match
     it)."""
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
     from ramp_msgs_py import conversions as cv
     from ramp_msgs_py import qos, topics
     node, executor = ros_node

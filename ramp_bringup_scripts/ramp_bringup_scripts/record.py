@@ -33,6 +33,7 @@ from ramp_msgs_py.topics import JOINT_STATES, ODOM, ROBOT_DESCRIPTION, design_to
 from ramp_msgs_py.schemas import message_definition
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
@@ -45,6 +46,10 @@ from .transforms import TF_TOPIC
 _NOISE = ("/rosout", "/parameter_events")
 # messages held for the first /clock on simulation time (a few seconds of a robot's streams)
 MAX_BEFORE_CLOCK = 10000
+# Messages a subscription queues while the node's thread is busy (a chunk compressed and
+# written, about once a second): ten seconds of a 100 Hz stream. With the design's 10, the
+# recorder on a loaded machine lost 0.05 to 0.25 s of every stream about once a second.
+RECORD_DEPTH = 1000
 
 
 class Recorder(Node):
@@ -109,6 +114,10 @@ class Recorder(Node):
 
     def _subscribe(self, name: str, type_name: str, profile) -> None:
         self._types[name] = type_name
+        # a deep queue of its own, whatever the design's or the publishers' depth
+        profile = QoSProfile(history=HistoryPolicy.KEEP_LAST,
+                             depth=max(profile.depth, RECORD_DEPTH),
+                             reliability=profile.reliability, durability=profile.durability)
         self._recording[name] = self.create_subscription(
             message_class(type_name), name, partial(self._on_message, name), profile, raw=True)
         self.get_logger().info(f"recording {name} [{type_name}]")
