@@ -170,9 +170,9 @@ class Schedule:
         REPLAN_WINDOW steps) starts from the warm starts its first plan started from."""
         if self.done:
             return None
-        kind, limb, k = self.steps[self.next_index]
-        q_start = self.robot.check_configuration(q_start, "phase start")
         i = self.next_index
+        kind, limb, k = self.steps[i]
+        q_start = self.robot.check_configuration(q_start, "phase start")
         if i in self._warm_before:
             self.warm_starts = dict(self._warm_before[i])
             # the later steps' snapshots came after the discarded plans

@@ -26,7 +26,7 @@ from ramp_planner.terrain import Terrain
 
 from . import compiled_step
 from .commands import Command, GripperCommand, TrajectoryCommand, UnreadableCommand
-from .contact import ContactSet
+from .contact import ContactSet, Detachment
 from .dynamics import FloatingDynamics
 from .events import Event, EventKind
 from .ground_contact import GroundContact
@@ -441,8 +441,8 @@ class Simulator:
             steps += 1
         self.steps, self.t = steps, steps * dt
 
-    def _detached(self, d) -> None:
-        """A grip failed this step (contact.Detachment): its event, with the pull's parts and
+    def _detached(self, d: Detachment) -> None:
+        """A grip failed this step: its event, with the pull's parts and
         the ground points that touched in the step before (what may have jolted the robot);
         the gripper now meets the ground as any open one."""
         touching = [label for label, f in zip(self.ground.labels, self.ground.force)
